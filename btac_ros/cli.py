@@ -1,0 +1,50 @@
+"""The ``btac`` command: one sub-command per job, each in its own module.
+
+A sub-command module exposes ``add_arguments(parser)`` and ``run(args) -> int``.
+Modules are imported only when their sub-command runs, so ``btac puddle`` never
+loads rclpy or pybullet.
+"""
+import argparse
+import importlib
+import sys
+
+COMMANDS = {
+    'puddle': ('btac_ros.experiments.puddle_cli', 'Reproduce the puddle-world figures.'),
+    'robot': ('btac_ros.experiments.robot_cli', 'Reproduce Fig. 14 on the simulated robots.'),
+    'graph': ('btac_ros.ros.graph', 'Run learner and simulator nodes as a ROS 2 graph.'),
+    'check-driver': ('btac_ros.ros.check_driver', 'Check a robot driver against the contract.'),
+}
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """Argument parser whose errors are one line on stderr and exit status 2."""
+
+    def error(self, message):
+        sys.stderr.write(f'{self.prog}: error: {message}\n')
+        sys.exit(2)
+
+
+def build_parser(argv):
+    parser = OneLineParser(prog='btac', description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest='command', metavar='COMMAND', parser_class=OneLineParser)
+    sub.required = True
+    wanted = argv[0] if argv else None
+    for name, (module, help_text) in COMMANDS.items():
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        if name == wanted:
+            importlib.import_module(module).add_arguments(p)
+    return parser
+
+
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else list(argv)
+    args = build_parser(argv).parse_args(argv)
+    module = importlib.import_module(COMMANDS[args.command][0])
+    try:
+        return int(module.run(args) or 0)
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""ROS-free numpy core: features, policies, learners and environments."""

@@ -1,0 +1,1 @@
+"""Paper experiments run from the command line (no ROS)."""

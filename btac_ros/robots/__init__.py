@@ -1,0 +1,1 @@
+"""Simulated hobby-servo crawling robots (PyBullet), without ROS."""

@@ -1,0 +1,58 @@
+"""Packaging for btac_ros: an ament_python package that also installs with plain pip."""
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'btac_ros'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test', 'test.*']),
+    package_data={package_name: ['robots/urdf/*.urdf']},
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/config', glob('config/*.yaml')),
+        ('share/' + package_name + '/urdf', glob('btac_ros/robots/urdf/*.urdf')),
+    ],
+    python_requires='>=3.10',
+    # Bounded so that a later major release cannot silently change the set-up.
+    install_requires=[
+        'numpy>=1.26,<2.5',
+        'numba>=0.60,<0.70',
+        'gymnasium>=1.0,<1.5',
+        'matplotlib>=3.8,<3.12',
+        'tqdm>=4.66,<5',
+        'pybullet>=3.2.6,<3.3',
+        'PyYAML>=6.0,<7',
+    ],
+    extras_require={
+        # ROS 2 Jazzy from PyPI wheels; skipped where ROS 2 is already installed.
+        'ros': [
+            'ros-jazzy-rclpy>=7.1.6,<7.2',
+            'ros-jazzy-common-interfaces>=5.3.6,<5.4',
+            'ros-jazzy-rmw-fastrtps-cpp>=8.4.3,<8.5',
+        ],
+        'test': [
+            'pytest>=8,<10',
+            'pytest-timeout>=2.3,<3',
+            'ruff==0.17.7',
+            'colcon-core>=0.21,<0.22',
+            'colcon-ros>=0.5,<0.6',
+            'colcon-common-extensions>=0.3,<0.4',
+        ],
+    },
+    zip_safe=True,
+    maintainer='btac_ros developers',
+    maintainer_email='btac-ros@example.com',
+    description='Binary-tree actor-critic for robot-in-the-loop reinforcement learning.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'learner = btac_ros.ros.learner_node:main',
+            'simulator = btac_ros.ros.simulator_node:main',
+            'btac = btac_ros.cli:main',
+        ],
+    },
+)

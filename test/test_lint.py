@@ -9,7 +9,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 def test_ruff_clean():
     ruff = shutil.which('ruff') or str(pathlib.Path(sys.executable).with_name('ruff'))
-    result = subprocess.run(
-        [ruff, 'check', '--no-cache', 'btac_ros', 'test', 'benchmarks', 'setup.py'],
-        cwd=ROOT, capture_output=True, text=True)
+    paths = [p for p in ('btac_ros', 'test', 'benchmarks', 'setup.py') if (ROOT / p).exists()]
+    result = subprocess.run([ruff, 'check', '--no-cache', *paths],
+                            cwd=ROOT, capture_output=True, text=True)
     assert result.returncode == 0, result.stdout + result.stderr

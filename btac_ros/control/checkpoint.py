@@ -1,0 +1,95 @@
+"""Learner checkpoints: one .npz of plain arrays (no pickle), written atomically.
+
+Contents: ``version`` (int), ``config_hash`` (str, :meth:`LearnerConfig.learner_hash`),
+``step`` (int), ``rng_state`` (JSON text of the numpy bit generator's state), the
+learner's parameters under ``param/<name>`` (``param/w``, ``param/theta``) and any extra
+scalars under ``extra/<name>``. Writing goes to a temporary file in the same folder, is
+fsync'ed, then renamed over the old file (``os.replace``), so a reader or a crash never sees
+a half-written checkpoint.
+"""
+import json
+import os
+import pathlib
+import tempfile
+
+import numpy as np
+
+VERSION = 1
+
+
+class CheckpointError(ValueError):
+    """A checkpoint that cannot be loaded: missing, corrupt, wrong version or wrong shape."""
+
+
+def save_checkpoint(path, *, params, step, rng_state, config_hash, extra=None):
+    """Write a checkpoint atomically to ``path``; return the path."""
+    path = pathlib.Path(path)
+    arrays = {
+        'version': np.array(VERSION, dtype=np.int64),
+        'config_hash': np.array(config_hash),
+        'step': np.array(int(step), dtype=np.int64),
+        'rng_state': np.array(json.dumps(rng_state)),
+    }
+    for name, value in params.items():
+        arrays[f'param/{name}'] = np.asarray(value)
+    for name, value in (extra or {}).items():
+        arrays[f'extra/{name}'] = np.asarray(value)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=path.name + '.', suffix='.tmp', dir=path.parent)
+    try:
+        with os.fdopen(fd, 'wb') as f:
+            np.savez(f, **arrays)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        pathlib.Path(tmp).unlink(missing_ok=True)
+        raise
+    dir_fd = os.open(path.parent, os.O_RDONLY)
+    try:
+        os.fsync(dir_fd)
+    finally:
+        os.close(dir_fd)
+    return path
+
+
+def load_checkpoint(path, *, config_hash, shapes):
+    """Read a checkpoint; return dict(params=..., step=..., rng_state=..., extra=...).
+
+    ``shapes`` maps each parameter name to its expected shape. Raises CheckpointError
+    naming what is wrong (file, version, config hash, a parameter's shape or finiteness).
+    """
+    path = pathlib.Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            data = {k: z[k] for k in z.files}
+    except Exception as exc:  # zipfile, OSError, ValueError: all mean "unreadable"
+        raise CheckpointError(f'checkpoint {path}: unreadable ({exc})') from exc
+    for key in ('version', 'config_hash', 'step', 'rng_state'):
+        if key not in data:
+            raise CheckpointError(f'checkpoint {path}: missing {key!r}')
+    version = int(data['version'])
+    if version != VERSION:
+        raise CheckpointError(f'checkpoint {path}: version {version}, expected {VERSION}')
+    if str(data['config_hash']) != config_hash:
+        raise CheckpointError(
+            f'checkpoint {path}: made for another learner set-up (config hash '
+            f'{data["config_hash"]}, this one {config_hash})')
+    params = {}
+    for name, shape in shapes.items():
+        value = data.get(f'param/{name}')
+        if value is None:
+            raise CheckpointError(f'checkpoint {path}: missing parameter {name!r}')
+        if value.shape != tuple(shape):
+            raise CheckpointError(f'checkpoint {path}: parameter {name!r} has shape '
+                                  f'{value.shape}, expected {tuple(shape)}')
+        if not np.all(np.isfinite(value)):
+            raise CheckpointError(f'checkpoint {path}: parameter {name!r} is not finite')
+        params[name] = value.astype(np.float64)
+    try:
+        rng_state = json.loads(str(data['rng_state']))
+    except ValueError as exc:
+        raise CheckpointError(f'checkpoint {path}: bad rng_state ({exc})') from exc
+    extra = {k[len('extra/'):]: v for k, v in data.items() if k.startswith('extra/')}
+    return {'params': params, 'step': int(data['step']), 'rng_state': rng_state,
+            'extra': extra}

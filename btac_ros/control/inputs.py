@@ -1,0 +1,66 @@
+"""Checks of incoming messages' contents, as plain data: joint states and commands.
+
+Each check returns ``(value, problem)``: ``problem`` is None or a short code that the node
+counts, logs (throttled) and shows on /diagnostics; ``value`` is None when the message must
+be skipped.
+"""
+import math
+
+import numpy as np
+
+# Problem codes, also the counter names on /diagnostics.
+EMPTY = 'empty_joint_state'
+LENGTH_MISMATCH = 'length_mismatch'
+MISSING_JOINT = 'missing_joint'
+UNKNOWN_JOINTS = 'unknown_joints'
+NON_FINITE = 'non_finite'
+OUT_OF_RANGE = 'out_of_range'
+WRONG_LENGTH = 'wrong_length'
+OUT_OF_LIMITS = 'out_of_limits'
+
+
+def joint_angles(names, positions, joints, low, high, tolerance):
+    """Return the angles of ``joints`` from a JointState's ``names`` and ``positions``.
+
+    Joints are matched by name, not order. Extra joints are allowed (returned with the
+    problem UNKNOWN_JOINTS, so they are counted but the message is used). Skipped (None):
+    empty message, names and positions of different lengths, a wanted joint missing,
+    a non-finite angle, an angle more than ``tolerance`` outside [low, high].
+    """
+    names = list(names)
+    positions = list(positions)
+    if not names and not positions:
+        return None, EMPTY
+    if len(names) != len(positions):
+        return None, LENGTH_MISMATCH
+    where = {n: i for i, n in enumerate(names)}
+    if len(where) != len(names):
+        return None, LENGTH_MISMATCH
+    try:
+        angles = [float(positions[where[j]]) for j in joints]
+    except KeyError:
+        return None, MISSING_JOINT
+    if not all(map(math.isfinite, angles)):
+        return None, NON_FINITE
+    for a, lo, hi in zip(angles, low, high):
+        if a < lo - tolerance or a > hi + tolerance:
+            return None, OUT_OF_RANGE
+    problem = UNKNOWN_JOINTS if len(names) > len(joints) else None
+    return np.array(angles), problem
+
+
+def command_angles(data, low, high):
+    """Return a command's target angles, or None with WRONG_LENGTH, NON_FINITE or OUT_OF_LIMITS.
+
+    Targets within 1e-9 rad of a limit count as inside (and are clipped onto it).
+    """
+    low = np.asarray(low, dtype=np.float64)
+    high = np.asarray(high, dtype=np.float64)
+    a = np.asarray(data, dtype=np.float64)
+    if a.shape != low.shape:
+        return None, WRONG_LENGTH
+    if not np.all(np.isfinite(a)):
+        return None, NON_FINITE
+    if np.any(a < low - 1e-9) or np.any(a > high + 1e-9):
+        return None, OUT_OF_LIMITS
+    return np.clip(a, low, high), None

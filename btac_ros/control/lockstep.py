@@ -1,0 +1,117 @@
+"""The lockstep protocol between the learner and the simulator, as plain state machines.
+
+One simulator step = one observation: a JointState stamped with the simulated time, then
+the wheel encoder count (and /clock). Each command answers one observation.
+
+* Tag. In lockstep the learner labels the command's first layout dimension
+  ``lockstep:<stamp in ns>`` with the stamp of the observation it answers. A
+  forward_command_controller ignores the layout, so the same command still drives a
+  ros2_control robot.
+* Idempotent advance (:class:`CommandGate`, simulator side). A tagged command advances the
+  simulation only if its tag is the stamp of the latest published observation; any other
+  tag (a re-sent or duplicated command) is ignored and the latest observation is published
+  again. So the simulator can never advance twice for one command. Untagged commands
+  (another publisher) always advance.
+* Pairing (:class:`ObservationPairer`, learner side). After sending command k the learner
+  waits for a joint state with a newer stamp and an encoder message received after the
+  command, in either order; then it steps. A joint state with the stamp already answered is
+  a duplicate (or the simulator's re-publication: the command was lost, so the learner sends
+  it again at once). An older stamp means the simulator was reset or restarted: that
+  observation starts a fresh transition (no TD update across it).
+* Lost messages. If nothing arrives within ``resend_timeout`` the learner re-sends the
+  last command (same tag); the gate makes that safe. While idle the simulator re-publishes
+  its latest observation every ``idle_republish`` s, so a late learner can start.
+"""
+
+TAG_PREFIX = 'lockstep:'
+
+
+def make_tag(stamp_ns):
+    """Return the layout label of a command answering the observation stamped ``stamp_ns``."""
+    return f'{TAG_PREFIX}{int(stamp_ns)}'
+
+
+def parse_tag(label):
+    """Return the stamp (ns) in a command's layout label, or None for an untagged command."""
+    if not label.startswith(TAG_PREFIX):
+        return None
+    try:
+        return int(label[len(TAG_PREFIX):])
+    except ValueError:
+        return None
+
+
+def stamp_ns(sec, nanosec):
+    """Return a builtin_interfaces/Time as integer nanoseconds."""
+    return int(sec) * 1_000_000_000 + int(nanosec)
+
+
+class CommandGate:
+    """Simulator side: decide whether a command advances the simulation."""
+
+    ADVANCE, IGNORE = 'advance', 'ignore'
+
+    def __init__(self):
+        self.published_ns = None
+        self.ignored = 0
+
+    def published(self, stamp):
+        """Record that the observation stamped ``stamp`` (ns) was published."""
+        self.published_ns = stamp
+
+    def decide(self, tag):
+        """Return ADVANCE or IGNORE for a command with ``tag`` (stamp ns or None)."""
+        if tag is None or tag == self.published_ns:
+            if tag is not None:
+                self.published_ns = None  # answered: the same tag again is a duplicate
+            return self.ADVANCE
+        self.ignored += 1
+        return self.IGNORE
+
+
+class ObservationPairer:
+    """Learner side: pair a newer joint state with a later encoder reading."""
+
+    NEW, DUPLICATE, BACKWARDS = 'new', 'duplicate', 'backwards'
+
+    def __init__(self):
+        self.answered_ns = None
+        self._joint = None
+        self._count = None
+        self._encoder_fresh = False
+        self.duplicates = 0
+        self.backwards = 0
+
+    def on_joint_state(self, stamp, angles):
+        """Record a joint state stamped ``stamp`` (ns); return NEW, DUPLICATE or BACKWARDS."""
+        if self.answered_ns is not None and stamp == self.answered_ns:
+            self.duplicates += 1
+            return self.DUPLICATE
+        if self._joint is not None and stamp == self._joint[0]:
+            self.duplicates += 1
+            return self.DUPLICATE
+        kind = self.NEW
+        if self.answered_ns is not None and stamp < self.answered_ns:
+            self.backwards += 1
+            kind = self.BACKWARDS
+        self._joint = (stamp, angles, kind)
+        return kind
+
+    def on_encoder(self, count):
+        """Record an encoder reading."""
+        self._count = count
+        self._encoder_fresh = True
+
+    def command_sent(self):
+        """Record that a command was sent: the next step needs a later encoder reading."""
+        self._encoder_fresh = False
+
+    def pop(self):
+        """Return (stamp, angles, count, restarted) once a pair is complete, else None."""
+        if self._joint is None or not self._encoder_fresh:
+            return None
+        stamp, angles, kind = self._joint
+        self._joint = None
+        self._encoder_fresh = False
+        self.answered_ns = stamp
+        return stamp, angles, self._count, kind == self.BACKWARDS

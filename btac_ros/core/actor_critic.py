@@ -1,0 +1,123 @@
+"""Actor-critic with eligibility traces in actor and critic (paper Fig. 3, sec. 3.3).
+
+The actor is any policy with the ``BinaryTreePolicy`` / ``SoftmaxPolicy``
+interface (``theta``, ``sample_sparse`` returning the eligibility as path rows
+and coefficients), so the same learner is BTAC (binary tree) and the flat
+Boltzmann actor-critic (softmax).
+
+One step, for the transition s_t --a_t--> (r_t, s_{t+1}) (sec. 3.3):
+
+(3) a_t ~ pi(.|s_t), e_pi(t) = coef_j * x(t) on the returned rows (eq. 9);
+(4) delta = r_t + gamma V(s_{t+1}) - V(s_t), V(terminal) = 0;
+(5) e_v <- x(t) + e_v;  w <- w + alpha_v delta e_v;
+(6) e_pi <- e_pi(t) + e_pi;  theta <- theta + alpha_pi delta e_pi;
+(7) e_v <- gamma lambda_v e_v;  e_pi <- gamma lambda_pi e_pi.
+
+Traces are reset to 0 at ``start``. A truncated episode bootstraps on
+V(s_{t+1}) and then ends. Weights w and theta start at 0 (the paper does not
+say). Accumulation touches only the rows on the path and the active features;
+the parameter step and the trace decay are dense array operations.
+"""
+import numpy as np
+
+from btac_ros.core.critic import apply_update, decay_trace, LinearCritic, td_error
+from btac_ros.core.validation import as_rng, check_features, check_positive_int, check_rate, \
+    check_reward, check_state_dict
+
+
+def accumulate_actor_trace(e_pi, rows, coef, idx, val):
+    """Accumulate the actor trace, sec. 3.3 step (6) with eq. (9), in place.
+
+    e_pi_ji <- (y_j - f_j) x_i + e_pi_ji for the path nodes j = rows (coef_j =
+    y_j - f_j) and active features i = idx; for the softmax actor rows are all
+    actions and coef_j = 1[j = k] - Pr(a_j|s) (sec. 3.5).
+    """
+    n = e_pi.shape[1]
+    flat = (rows[:, None] * n + idx[None, :]).ravel()
+    e_pi.reshape(-1)[flat] += (coef[:, None] * val[None, :]).ravel()
+
+
+class ActorCritic:
+    """Actor-critic learner: ``start(x) -> a``, then ``step(r, x_next, ...) -> a | None``.
+
+    ``x`` is a dense float64[n_features] vector or a sparse ``(idx, val)`` pair
+    as ``TileCoder.active`` returns (cheapest). Defaults are the paper's
+    puddle-world values: gamma = 1, alpha_v = 0.1, alpha_pi = 0.01,
+    lambda_v = lambda_pi = 0.9. ``rng`` (Generator or seed) drives the policy's
+    sampling. With ``learning = False`` the learner only acts.
+    """
+
+    def __init__(self, policy, n_features, *, gamma=1.0, alpha_v=0.1, alpha_pi=0.01,
+                 lambda_v=0.9, lambda_pi=0.9, rng=None):
+        self.n_features = check_positive_int(n_features, 'n_features')
+        if policy.n_features != self.n_features:
+            raise ValueError(f'policy.n_features ({policy.n_features}) != n_features '
+                             f'({self.n_features})')
+        self.policy = policy
+        self.n_actions = policy.n_actions
+        self.critic = LinearCritic(self.n_features, gamma=gamma, alpha_v=alpha_v,
+                                   lambda_v=lambda_v)
+        self.gamma = self.critic.gamma
+        self.alpha_pi = check_rate(alpha_pi, 'alpha_pi')
+        self.lambda_pi = check_rate(lambda_pi, 'lambda_pi', 0.0, 1.0)
+        self.e_pi = np.zeros_like(policy.theta)
+        self.rng = as_rng(rng)
+        self.learning = True
+        self.delta = 0.0
+        self._x = None
+        self._elig = None
+
+    def _act(self, idx, val):
+        action, rows, coef = self.policy.sample_sparse(idx, val, self.rng)
+        self._x = (idx, val)
+        self._elig = (rows, coef)
+        return action
+
+    def start(self, x):
+        """Begin an episode at features ``x``: reset both traces, return a_0."""
+        idx, val = check_features(x, self.n_features)
+        self.critic.reset_trace()
+        self.e_pi.fill(0.0)
+        return self._act(idx, val)
+
+    def step(self, reward, x_next, terminated=False, truncated=False):
+        """Learn from (r_t, s_{t+1}) and return a_{t+1}, or None when the episode ended.
+
+        ``terminated``: s_{t+1} is terminal, V(s_{t+1}) = 0. ``truncated``: the
+        episode is cut off; the update bootstraps on V(s_{t+1}).
+        """
+        if self._x is None:
+            raise RuntimeError('ActorCritic.step() called before start()')
+        r = check_reward(reward)
+        idx1, val1 = check_features(x_next, self.n_features, 'x_next')
+        if self.learning:
+            idx, val = self._x
+            critic = self.critic
+            v = critic.value_sparse(idx, val)
+            v_next = 0.0 if terminated else critic.value_sparse(idx1, val1)
+            self.delta = delta = td_error(r, v, v_next, self.gamma)
+            critic.update(delta, idx, val)
+            rows, coef = self._elig
+            accumulate_actor_trace(self.e_pi, rows, coef, idx, val)
+            apply_update(self.policy.theta, self.alpha_pi, delta, self.e_pi)
+            decay_trace(self.e_pi, self.gamma, self.lambda_pi)
+        if terminated or truncated:
+            self._x = None
+            self._elig = None
+            return None
+        return self._act(idx1, val1)
+
+    def state_dict(self):
+        """Return copies of the learned parameters: {'w': critic weights, 'theta': policy}."""
+        return {'w': self.critic.w.copy(), 'theta': self.policy.theta.copy()}
+
+    def load_state_dict(self, state):
+        """Load parameters (shapes checked, ValueError naming the key); ends the episode."""
+        state = check_state_dict(state, {'w': self.critic.w.shape,
+                                         'theta': self.policy.theta.shape})
+        self.critic.w[:] = state['w']
+        self.policy.theta[:] = state['theta']
+        self.critic.reset_trace()
+        self.e_pi.fill(0.0)
+        self._x = None
+        self._elig = None

@@ -1,0 +1,418 @@
+"""Numba kernels for the puddle-world experiment: env, tiles, exact deferred traces, learners.
+
+Each ``run_*`` function runs one independent learning run (fresh zero parameters,
+``n_trials`` episodes) entirely in compiled code and writes the cost of every
+episode (sum of -reward, positive) into ``costs``. They reproduce the readable
+reference learners of ``btac_ros.core`` (``actor_critic``, ``tree_policy``,
+``softmax_policy``, ``q_learning``, ``sarsa``) and ``PuddleWorldEnv`` step for
+step; ``test/test_fast_kernels.py`` checks that.
+
+Random numbers
+--------------
+With empty ``u_agent``/``u_env``/``z_env`` arrays the kernels draw from a
+splitmix64 generator whose 64-bit state starts at the run's ``seed``, so a run
+depends only on its seed (not on the thread or process it runs on). Move noise
+is then Box-Muller. With non-empty arrays ("replay") they consume those
+streams instead, in the reference's order: ``u_agent`` for every uniform the
+learner draws, ``u_env`` for start states (pairs x, y), ``z_env`` for
+standard-normal move noise (pairs x, y). The equivalence tests feed the same
+streams to the reference classes.
+
+Exact deferred eligibility traces
+---------------------------------
+Fig. 3 (and sec. 3.3, steps 4-7) with an accumulating trace and constant decay
+``c = gamma * lambda`` is, for a parameter vector w and eligibility phi_t,
+
+    delta_t = r_t + gamma V_{w_t}(s_{t+1}) - V_{w_t}(s_t)     (step 2; uses w_t)
+    e_t     = c e_{t-1} + phi_t,   e_{-1} = 0                  (steps 3-4 and 5)
+    w_{t+1} = w_t + alpha delta_t e_t                          (steps 3-4)
+
+Updating e and w densely costs O(size of w) per step. Unrolling,
+
+    w_{t+1} = w_0 + sum_{k<=t} alpha delta_k sum_{j<=k} c^(k-j) phi_j
+            = w_0 + sum_{j<=t} phi_j c^-j (S_t - S_{j-1}),
+    S_t     = sum_{k<=t} alpha delta_k c^k                     (one scalar)
+
+so with  E_t = sum_{j<=t} phi_j c^-j  and  H_t = sum_{j<=t} phi_j c^-j S_{j-1}
+(both sparse sums, touched only where phi_j != 0):
+
+    w_{t+1} = w_0 + S_t E_t - H_t        and the trace itself is e_t = c^t E_t.
+
+Order inside step t (``trace_add`` then ``trace_advance``):
+
+1. read w_t at the entries needed for delta_t and for the actor's choice at
+   s_t: w_t = w_0 + S_{t-1} E_{t-1} - H_{t-1} (``trace_read``), O(active);
+2. E += phi_t c^-t;  H += phi_t c^-t S_{t-1}  (``trace_add``, still S_{t-1});
+3. S_t = S_{t-1} + alpha delta_t c^t;  c^-t <- c^-(t+1)  (``trace_advance``:
+   the decay of step 5 is only this change of scale).
+
+A nonzero starting trace e_{-1} is carried by starting E at c e_{-1}; the same
+algebra gives w_{t+1} = w_0 + S_t E_t - H_t. That is how ``trace_fold``
+renormalises: w_0 <- w_0 + S E - H, E <- c^t E (the decayed trace), H <- 0,
+S <- 0, t <- 0. It runs at episode start (with E <- 0: traces reset) and
+whenever c^-t exceeds ``FOLD_SCALE`` (every ~66 steps at c = 0.9), which bounds
+the cancellation in S E - H to a factor ~1e3 of rounding and keeps c^-t finite.
+A fold visits only the "live" entries (E != 0); at a fold, entries whose
+decayed trace |c^t E| is below ``prune`` (default 1e-20, 0 keeps all) are
+dropped. Such an entry would have changed its weight by less than
+alpha * |delta| * 1e-20 / (1 - c) over the rest of the episode, below the
+rounding of the dense update; dropping them keeps a fold's work proportional
+to the entries touched in the last few hundred steps, hence O(log m) per step
+for the tree. Everything else is exact up to floating-point rounding.
+
+The state of one deferred trace is a tuple of arrays: the parameters w_0
+float64[P], E float64[P], H float64[P], live int64[P + 1] (live[p] = 1 when E[p]
+may be nonzero; live[P] counts them), live_idx int64[P + 1] (the live entries)
+and acc float64[2] = (S, c^-t).
+"""
+import math
+
+import numpy as np
+from numba import njit
+
+from btac_ros.core.envs.puddle_world import (
+    GOAL_SUM, NOISE_SD, PENALTY, PUDDLE_RADIUS, PUDDLES, STEP)
+
+FOLD_SCALE = 1e3
+"""Renormalise the deferred traces when c^-t exceeds this."""
+DEFAULT_PRUNE = 1e-20
+"""Traces below this magnitude are dropped at a fold (0 keeps every entry)."""
+
+# Puddle axes as plain floats: numba freezes these globals into the compiled code.
+_P0X0, _P0Y0, _P0X1, _P0Y1 = PUDDLES[0]
+_P1X0, _P1Y0, _P1X1, _P1Y1 = PUDDLES[1]
+
+
+# ---------------------------------------------------------------- environment
+
+@njit(cache=True, nogil=True)
+def segment_distance(px, py, x0, y0, x1, y1):
+    """Distance from (px, py) to the segment (x0, y0)-(x1, y1) (as ``puddle_world``)."""
+    dx = x1 - x0
+    dy = y1 - y0
+    length_sq = dx * dx + dy * dy
+    if length_sq == 0.0:
+        t = 0.0
+    else:
+        t = ((px - x0) * dx + (py - y0) * dy) / length_sq
+        t = min(1.0, max(0.0, t))
+    return math.hypot(px - (x0 + t * dx), py - (y0 + t * dy))
+
+
+@njit(cache=True, nogil=True)
+def puddle_depth(x, y):
+    """Sum over the two puddles of max(0, PUDDLE_RADIUS - distance to its axis)."""
+    d0 = PUDDLE_RADIUS - segment_distance(x, y, _P0X0, _P0Y0, _P0X1, _P0Y1)
+    d1 = PUDDLE_RADIUS - segment_distance(x, y, _P1X0, _P1Y0, _P1X1, _P1Y1)
+    return max(0.0, d0) + max(0.0, d1)
+
+
+@njit(cache=True, nogil=True)
+def env_step(x, y, dx, dy, noise_x, noise_y):
+    """One move of ``PuddleWorldEnv``: return (x', y', reward, terminated).
+
+    (x', y') = clip((x + dx + noise_x, y + dy + noise_y), 0, 1);
+    reward = -1 - PENALTY * puddle_depth(x', y'); terminated = x' + y' >= GOAL_SUM.
+    """
+    nx = min(1.0, max(0.0, x + dx + noise_x))
+    ny = min(1.0, max(0.0, y + dy + noise_y))
+    reward = -1.0 - PENALTY * puddle_depth(nx, ny)
+    return nx, ny, reward, nx + ny >= GOAL_SUM
+
+
+@njit(cache=True, nogil=True)
+def directions(m):
+    """Return (dx[m], dy[m]): action k moves STEP at angle 2*pi*k/m."""
+    dx = np.empty(m)
+    dy = np.empty(m)
+    for k in range(m):
+        angle = 2.0 * math.pi * k / m
+        dx[k] = STEP * math.cos(angle)
+        dy[k] = STEP * math.sin(angle)
+    return dx, dy
+
+
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_MIX1 = np.uint64(0xBF58476D1CE4E5B9)
+_MIX2 = np.uint64(0x94D049BB133111EB)
+_S30, _S27, _S31, _S11 = np.uint64(30), np.uint64(27), np.uint64(31), np.uint64(11)
+
+
+@njit(cache=True, nogil=True)
+def next_uniform(rng):
+    """Return a uniform float in [0, 1) from the splitmix64 generator whose state is rng[0].
+
+    A tiny generator kept inline: numba's ``np.random`` costs ~40 ns a draw here
+    (thread-local state lookup), several times the rest of a tree step.
+    """
+    z = rng[0] + _GOLDEN
+    rng[0] = z
+    z = (z ^ (z >> _S30)) * _MIX1
+    z = (z ^ (z >> _S27)) * _MIX2
+    z = z ^ (z >> _S31)
+    return (z >> _S11) * (1.0 / 9007199254740992.0)
+
+
+@njit(cache=True, nogil=True)
+def next_normal_pair(rng):
+    """Return two independent standard normals (Box-Muller on two uniforms)."""
+    radius = math.sqrt(-2.0 * math.log(1.0 - next_uniform(rng)))
+    angle = 2.0 * math.pi * next_uniform(rng)
+    return radius * math.cos(angle), radius * math.sin(angle)
+
+
+@njit(cache=True, nogil=True)
+def stream_next(stream, pos, slot):
+    """Return stream[pos[slot]] and advance pos[slot] (replay of given random numbers)."""
+    i = pos[slot]
+    pos[slot] = i + 1
+    return stream[i]
+
+
+@njit(cache=True, nogil=True)
+def env_reset(rng, u_env, pos):
+    """Uniform start over the non-goal states by rejection sampling (x then y)."""
+    while True:
+        if u_env.size > 0:
+            x = stream_next(u_env, pos, 1)
+            y = stream_next(u_env, pos, 1)
+        else:
+            x = next_uniform(rng)
+            y = next_uniform(rng)
+        if x + y < GOAL_SUM:
+            return x, y
+
+
+# ------------------------------------------------------------------ features
+
+@njit(cache=True, nogil=True)
+def tile_active(x, y, grids, offsets, values, idx, val):
+    """Sparse tile features of (x, y) in [0, 1]^2, as ``TileCoder.active``.
+
+    Grid g (k tiles per side): i = min(int(u * k), k - 1) per coordinate,
+    idx[g] = offsets[g] + i_x + k * i_y, val[g] = values[g] = k^2 / n_features.
+    """
+    for g in range(grids.size):
+        k = grids[g]
+        ix = min(int(x * k), k - 1)
+        iy = min(int(y * k), k - 1)
+        idx[g] = offsets[g] + ix + k * iy
+        val[g] = values[g]
+
+
+# ------------------------------------------------------- deferred traces
+
+@njit(cache=True, nogil=True)
+def trace_read(w0, E, H, acc, p):
+    """Return parameter p as it is now: w_t = w_0 + S_{t-1} E_{t-1} - H_{t-1}."""
+    return w0[p] + acc[0] * E[p] - H[p]
+
+
+@njit(cache=True, nogil=True)
+def trace_add(E, H, live, live_idx, acc, p, phi):
+    """Accumulate eligibility phi_t at entry p: E += phi c^-t, H += phi c^-t S_{t-1}.
+
+    Also lists p as live (branch-free, which lets numba inline the call):
+    ``live[p]`` flags it, ``live[-1]`` counts the listed entries.
+    """
+    g = phi * acc[1]
+    E[p] += g
+    H[p] += g * acc[0]
+    n_live = live[-1]
+    live_idx[n_live] = p
+    live[-1] = n_live + 1 - live[p]
+    live[p] = 1
+
+
+@njit(cache=True, nogil=True)
+def trace_advance(acc, alpha_delta, inv_c):
+    """S_t = S_{t-1} + alpha delta_t c^t, then t <- t + 1 (the decay of Fig. 3, step 5)."""
+    acc[0] += alpha_delta / acc[1]
+    acc[1] *= inv_c
+
+
+@njit(cache=True, nogil=True)
+def trace_fold(w0, E, H, live, live_idx, acc, keep, prune):
+    """Renormalise: w_0 += S E - H; E <- c^t E (or 0 unless ``keep``); H, S <- 0; t <- 0.
+
+    Visits the live entries only; with ``keep``, drops those with |c^t E| <= prune.
+    """
+    s = acc[0]
+    c_t = 1.0 / acc[1]
+    kept = 0
+    for q in range(live[-1]):
+        p = live_idx[q]
+        w0[p] += s * E[p] - H[p]
+        H[p] = 0.0
+        e = E[p] * c_t
+        if keep and abs(e) > prune:
+            E[p] = e
+            live_idx[kept] = p
+            kept += 1
+        else:
+            E[p] = 0.0
+            live[p] = 0
+    live[-1] = kept
+    acc[0] = 0.0
+    acc[1] = 1.0
+
+
+@njit(cache=True, nogil=True)
+def _new_trace(size):
+    """Return empty trace state (E, H, live, live_idx, acc) for ``size`` parameters."""
+    return (np.zeros(size), np.zeros(size), np.zeros(size + 1, np.int64),
+            np.empty(size + 1, np.int64), np.array([0.0, 1.0]))
+
+
+@njit(cache=True, nogil=True)
+def sigmoid(z):
+    """Return f = 1 / (1 + exp(-z)) without overflow (eq. 8; as ``tree_policy.sigmoid``)."""
+    if z >= 0.0:
+        return 1.0 / (1.0 + math.exp(-z))
+    e = math.exp(z)
+    return e / (1.0 + e)
+
+
+@njit(cache=True, nogil=True)
+def _critic_value(w, Ev, Hv, accv, idx, val):
+    """V(s) = sum_i w_i x_i over the active features (eq. 7)."""
+    v = 0.0
+    for i in range(idx.size):
+        v += trace_read(w, Ev, Hv, accv, idx[i]) * val[i]
+    return v
+
+
+# ----------------------------------------------------------------- learners
+
+@njit(cache=True, nogil=True)
+def run_actor_critic(tree, m, children, seed, n_trials, gamma, alpha_v, alpha_pi,
+                     lambda_v, lambda_pi, max_steps, prune, grids, offsets, values,
+                     w, theta, costs, u_agent, u_env, z_env):
+    """One run of the actor-critic of Fig. 3 with a tree (eq. 8-9) or flat (eq. 10) actor.
+
+    ``tree``: ``theta`` is (m - 1) x n flattened and the policy walks
+    ``children`` from node 0 (``TreeStructure.children``: children[j, y] >= 0 is
+    a node, < 0 the action -1 - children[j, y]): at node j,
+    f_j = sigmoid(theta_j . x), branch y_j = 1 when u < f_j, eligibility
+    (y_j - f_j) x on the path only (eq. 9).
+    Otherwise ``theta`` is m x n flattened, pi = softmax(theta . x) (eq. 10),
+    a = number of k with cumsum(pi)_k <= u (capped at m - 1; as
+    ``SoftmaxPolicy.sample``), eligibility (1[j = a] - pi_j) x for every row j.
+    Critic TD(lambda_v) on V = w . x (eq. 7); V(terminal) = 0; a truncated
+    episode (``max_steps``) bootstraps on V(s'). Returns the number of steps.
+    """
+    rng = np.array([seed], np.uint64)
+    replay = u_agent.size > 0
+    pos = np.zeros(3, np.int64)
+    n = w.size
+    dx, dy = directions(m)
+    n_act = grids.size
+    idx = np.empty(n_act, np.int64)
+    val = np.empty(n_act)
+    idx2 = np.empty(n_act, np.int64)
+    val2 = np.empty(n_act)
+    Ev, Hv, livev, lidxv, accv = _new_trace(w.size)
+    Ep, Hp, livep, lidxp, accp = _new_trace(theta.size)
+    inv_cv = 1.0 / (gamma * lambda_v)
+    inv_cp = 1.0 / (gamma * lambda_pi)
+    depth_max = 64
+    path = np.empty(depth_max, np.int64)
+    coef = np.empty(depth_max)
+    pi = np.empty(m)
+    total = 0
+    for trial in range(n_trials):
+        trace_fold(w, Ev, Hv, livev, lidxv, accv, False, prune)
+        trace_fold(theta, Ep, Hp, livep, lidxp, accp, False, prune)
+        x, y = env_reset(rng, u_env, pos)
+        tile_active(x, y, grids, offsets, values, idx, val)
+        cost = 0.0
+        t = 0
+        while True:
+            # Fig. 3 (1) / sec. 3.3 (3): choose a_t with theta_t; remember e_pi(t).
+            n_path = 0
+            if tree:
+                j = 0
+                while True:
+                    z = 0.0
+                    for i in range(n_act):
+                        z += trace_read(theta, Ep, Hp, accp, j * n + idx[i]) * val[i]
+                    f = sigmoid(z)
+                    u = stream_next(u_agent, pos, 0) if replay else next_uniform(rng)
+                    y_j = 1.0 if u < f else 0.0
+                    path[n_path] = j
+                    coef[n_path] = y_j - f
+                    n_path += 1
+                    nxt = children[j, 1] if y_j == 1.0 else children[j, 0]
+                    if nxt < 0:
+                        a = -1 - nxt
+                        break
+                    j = nxt
+            else:
+                zmax = -np.inf
+                for k in range(m):
+                    z = 0.0
+                    for i in range(n_act):
+                        z += trace_read(theta, Ep, Hp, accp, k * n + idx[i]) * val[i]
+                    pi[k] = z
+                    zmax = max(zmax, z)
+                total_p = 0.0
+                for k in range(m):
+                    pi[k] = math.exp(pi[k] - zmax)
+                    total_p += pi[k]
+                for k in range(m):
+                    pi[k] /= total_p
+                u = stream_next(u_agent, pos, 0) if replay else next_uniform(rng)
+                a = m - 1
+                cdf = 0.0
+                for k in range(m):
+                    cdf += pi[k]
+                    if u < cdf:
+                        a = k
+                        break
+            # Environment step.
+            if replay:
+                z_x = stream_next(z_env, pos, 2)
+                z_y = stream_next(z_env, pos, 2)
+            else:
+                z_x, z_y = next_normal_pair(rng)
+            x2, y2, r, terminated = env_step(x, y, dx[a], dy[a], NOISE_SD * z_x,
+                                             NOISE_SD * z_y)
+            t += 1
+            cost -= r
+            truncated = (not terminated) and t >= max_steps
+            tile_active(x2, y2, grids, offsets, values, idx2, val2)
+            # Fig. 3 (2): TD error with w_t on both states.
+            v_next = 0.0 if terminated else _critic_value(w, Ev, Hv, accv, idx2, val2)
+            delta = r + gamma * v_next - _critic_value(w, Ev, Hv, accv, idx, val)
+            # Fig. 3 (3) and (5): critic, e_v(t) = x(t).
+            for i in range(n_act):
+                trace_add(Ev, Hv, livev, lidxv, accv, idx[i], val[i])
+            trace_advance(accv, alpha_v * delta, inv_cv)
+            # Fig. 3 (4) and (5): actor.
+            if tree:
+                for q in range(n_path):
+                    base = path[q] * n
+                    for i in range(n_act):
+                        trace_add(Ep, Hp, livep, lidxp, accp, base + idx[i],
+                                  coef[q] * val[i])
+            else:
+                for k in range(m):
+                    g = (1.0 if k == a else 0.0) - pi[k]
+                    for i in range(n_act):
+                        trace_add(Ep, Hp, livep, lidxp, accp, k * n + idx[i],
+                                  g * val[i])
+            trace_advance(accp, alpha_pi * delta, inv_cp)
+            if terminated or truncated:
+                break
+            if accv[1] > FOLD_SCALE:
+                trace_fold(w, Ev, Hv, livev, lidxv, accv, True, prune)
+            if accp[1] > FOLD_SCALE:
+                trace_fold(theta, Ep, Hp, livep, lidxp, accp, True, prune)
+            x, y = x2, y2
+            idx, idx2 = idx2, idx
+            val, val2 = val2, val
+        costs[trial] = cost
+        total += t
+    trace_fold(w, Ev, Hv, livev, lidxv, accv, False, prune)
+    trace_fold(theta, Ep, Hp, livep, lidxp, accp, False, prune)
+    return total

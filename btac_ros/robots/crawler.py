@@ -1,0 +1,327 @@
+"""PyBullet simulation of the paper's two 2-d.o.f. crawling robots (sec. 5, Fig. 13).
+
+``CrawlerSim`` loads Robot A (a box body with a two-link arm) or Robot B (two boxes joined by
+a bend joint and a twist joint) from the URDF files shipped in ``btac_ros/robots/urdf``,
+drives the two joints as hobby servos (:mod:`btac_ros.robots.servo`) and counts the pulses
+of the 3 cm measuring wheel (:mod:`btac_ros.robots.encoder`). One physics client per
+instance, DIRECT by default (``gui=True`` opens a window for a person to watch).
+"""
+import contextlib
+import math
+import os
+import pathlib
+
+import numpy as np
+
+from btac_ros.robots.encoder import WheelEncoder
+from btac_ros.robots.servo import ServoConfig
+
+__all__ = ['ServoConfig', 'CrawlerSim', 'ROBOTS', 'default_servo', 'urdf_path']
+
+URDF_DIR = pathlib.Path(__file__).resolve().parent / 'urdf'
+ROBOTS = ('a', 'b')
+JOINT_NAMES = ('joint1', 'joint2')
+FLOOR_FRICTION = 1.0  # Bullet multiplies the two bodies' frictions: the link's value counts.
+SETTLE_TIME = 0.5  # s of physics after reset so the robot rests on the floor at time 0
+# Solver settings: pyramid friction and 10 iterations cost a third of PyBullet's defaults
+# (cone friction, 50 iterations) and keep contact penetration below 1 mm here.
+SOLVER_ITERATIONS = 10
+CONE_FRICTION = 0
+# The wheel integrates the base's motion every 8 physics steps (6 times per 0.2 s period);
+# the heading turns little in 33 ms, so this is as good as every step and cheaper.
+ENCODER_SUBSTEPS = 8
+
+_DEFAULT_SERVOS = {
+    # joint1 = shoulder (positive = tip down), joint2 = elbow (positive = tip back).
+    'a': ServoConfig(low=(-0.5, -0.5), high=(0.5, 0.5), max_speed=2.5),
+    # joint1 = bend (positive = middle up), joint2 = twist (positive = front rolls left).
+    'b': ServoConfig(low=(-0.2, -0.5), high=(0.8, 0.5), max_speed=2.5),
+}
+
+
+def default_servo(robot):
+    """Return the default :class:`ServoConfig` of ``robot`` ('a' or 'b')."""
+    return _DEFAULT_SERVOS[_check_robot(robot)]
+
+
+def urdf_path(robot):
+    """Return the path of the URDF file shipped for ``robot`` ('a' or 'b')."""
+    return URDF_DIR / f'robot_{_check_robot(robot)}.urdf'
+
+
+def _check_robot(robot):
+    if robot not in ROBOTS:
+        raise ValueError(f"robot must be 'a' or 'b', got {robot!r}")
+    return robot
+
+
+@contextlib.contextmanager
+def _quiet_stderr():
+    """Silence fd 2 (pybullet prints its banner from C, past sys.stderr)."""
+    try:
+        saved = os.dup(2)
+    except OSError:
+        yield
+        return
+    try:
+        with open(os.devnull, 'w') as null:
+            os.dup2(null.fileno(), 2)
+            yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
+with _quiet_stderr():
+    import pybullet as pb
+
+
+class CrawlerSim:
+    """One simulated crawler: PyBullet physics, two hobby servos, a measuring wheel.
+
+    Parameters
+    ----------
+    robot : {'a', 'b'}
+        Robot A (two-link arm) or Robot B (bend + twist body).
+    control_period : float
+        Length of one control step in s (paper: about 0.2 s).
+    physics_hz : float
+        Physics rate; ``control_period * physics_hz`` must be a whole number of substeps.
+    servo : ServoConfig or None
+        Servo settings; None takes the robot's default (:func:`default_servo`).
+    seed : int
+        Seed of the start pose drawn at each :meth:`reset` without a seed.
+    gui : bool
+        Open a PyBullet GUI window instead of DIRECT mode.
+    urdf_path : path or None
+        Robot model; None takes the shipped ``robot_<robot>.urdf``.
+
+    """
+
+    def __init__(self, robot='a', *, control_period=0.2, physics_hz=240, servo=None, seed=0,
+                 gui=False, urdf_path=None):
+        self.robot = _check_robot(robot)
+        for name, value in (('control_period', control_period), ('physics_hz', physics_hz)):
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f'{name} must be a finite number > 0, got {value!r}')
+        n_sub = control_period * physics_hz
+        if abs(n_sub - round(n_sub)) > 1e-6 or round(n_sub) < 1:
+            raise ValueError(
+                f'control_period * physics_hz must be a whole number >= 1, got {n_sub}')
+        if servo is None:
+            servo = default_servo(robot)
+        if not isinstance(servo, ServoConfig):
+            raise ValueError(f'servo must be a ServoConfig or None, got {type(servo).__name__}')
+        path = pathlib.Path(urdf_path) if urdf_path is not None else URDF_DIR / \
+            f'robot_{robot}.urdf'
+        if not path.is_file():
+            raise FileNotFoundError(f'URDF file not found: {path}')
+        self.control_period = float(control_period)
+        self.physics_hz = float(physics_hz)
+        self.substeps_per_period = int(round(n_sub))
+        self.servo = servo
+        self.urdf_path = path
+        self.encoder = WheelEncoder()
+        self._rng = np.random.default_rng(seed)
+        self._angles = servo.position_angles()
+        self._targets = self._angles[:, 0].copy()
+        with _quiet_stderr():
+            self._cid = pb.connect(pb.GUI if gui else pb.DIRECT)
+        if self._cid < 0:
+            raise RuntimeError('could not connect to a PyBullet physics server')
+        self._body = None
+        self._build_world()
+        self._check_model()
+        self.sim_time = 0.0
+        self._index = np.zeros(2, dtype=np.int64)
+        self.reset()
+
+    # -- model --------------------------------------------------------------------------
+    def _build_world(self):
+        """Reload the floor and the robot from scratch (PyBullet state fully reset)."""
+        cid = self._cid
+        pb.resetSimulation(physicsClientId=cid)
+        pb.setGravity(0, 0, -9.81, physicsClientId=cid)
+        pb.setTimeStep(1.0 / self.physics_hz, physicsClientId=cid)
+        pb.setPhysicsEngineParameter(numSolverIterations=SOLVER_ITERATIONS,
+                                     enableConeFriction=CONE_FRICTION, physicsClientId=cid)
+        plane = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=cid)
+        self._floor = pb.createMultiBody(0, plane, physicsClientId=cid)
+        pb.changeDynamics(self._floor, -1, lateralFriction=FLOOR_FRICTION, physicsClientId=cid)
+        try:
+            with _quiet_stderr():
+                self._body = pb.loadURDF(str(self.urdf_path), [0, 0, 0.2],
+                                         flags=pb.URDF_USE_INERTIA_FROM_FILE,
+                                         physicsClientId=cid)
+        except pb.error as exc:
+            raise ValueError(f'cannot load URDF {self.urdf_path}: {exc}') from None
+        names = {}
+        for j in range(pb.getNumJoints(self._body, physicsClientId=cid)):
+            info = pb.getJointInfo(self._body, j, physicsClientId=cid)
+            names[info[1].decode()] = (j, info[8], info[9])
+            # Turn off PyBullet's default velocity motors (they act as joint friction).
+            pb.setJointMotorControl2(self._body, j, pb.VELOCITY_CONTROL, force=0,
+                                     physicsClientId=cid)
+        missing = [n for n in JOINT_NAMES if n not in names]
+        if missing:
+            raise ValueError(f'URDF {self.urdf_path} lacks joint(s) {missing}')
+        self._joints = [names[n][0] for n in JOINT_NAMES]
+        self._urdf_limits = (np.array([names[n][1] for n in JOINT_NAMES]),
+                             np.array([names[n][2] for n in JOINT_NAMES]))
+
+    def _check_model(self):
+        low, high = self._urdf_limits
+        s_low, s_high = np.asarray(self.servo.low), np.asarray(self.servo.high)
+        if np.any(s_low < low - 1e-9) or np.any(s_high > high + 1e-9):
+            raise ValueError(
+                f'servo range [{self.servo.low}, {self.servo.high}] exceeds the URDF joint '
+                f'limits [{tuple(low)}, {tuple(high)}] of {self.urdf_path}')
+
+    # -- contract API -------------------------------------------------------------------
+    @property
+    def joint_names(self):
+        """Return the URDF names of the two servo joints."""
+        return JOINT_NAMES
+
+    @property
+    def joint_limits(self):
+        """Return (low float64[2], high float64[2]): the servo range in rad."""
+        return np.array(self.servo.low), np.array(self.servo.high)
+
+    @property
+    def position_angles(self):
+        """Return the target angles, float64[2, positions] (rad)."""
+        return self._angles.copy()
+
+    @property
+    def start_index(self):
+        """Return the index pair (int64[2]) of the start pose of the last reset."""
+        return self._index.copy()
+
+    def reset(self, seed=None, start_index=None):
+        """Put the robot at the start pose, at rest on the floor, encoder and clock at zero.
+
+        The start pose is the index pair ``start_index`` or, if None, one drawn uniformly from
+        the 8 x 8 pairs with the generator (re-seeded by ``seed`` when given). The world is
+        rebuilt from the URDF each time, so runs with the same seed are identical.
+        """
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        if start_index is None:
+            index = self._rng.integers(0, self.servo.positions, size=2)
+        else:
+            index = np.asarray(start_index)
+            self.servo.index_to_angle(index)  # validates
+        self._index = np.asarray(index, dtype=np.int64)
+        self._build_world()
+        cid, body = self._cid, self._body
+        start = self._angles[(0, 1), self._index]
+        for j, q in zip(self._joints, start):
+            pb.resetJointState(body, j, q, 0.0, physicsClientId=cid)
+        # Lift the body until its lowest point is 1 mm above the floor, then let it settle.
+        low_z = min(pb.getAABB(body, link, physicsClientId=cid)[0][2]
+                    for link in range(-1, pb.getNumJoints(body, physicsClientId=cid)))
+        pos, orn = pb.getBasePositionAndOrientation(body, physicsClientId=cid)
+        pb.resetBasePositionAndOrientation(body, [0, 0, pos[2] - low_z + 0.001], orn,
+                                           physicsClientId=cid)
+        self._targets = start.copy()
+        self._command()
+        for _ in range(int(round(SETTLE_TIME * self.physics_hz))):
+            pb.stepSimulation(physicsClientId=cid)
+        self.encoder.reset()
+        self._last_xy, self._last_heading = self._pose2d()
+        self.sim_time = 0.0
+
+    def set_targets(self, angles_rad):
+        """Command the servos to ``angles_rad`` (float64[2], within :attr:`joint_limits`)."""
+        a = np.asarray(angles_rad, dtype=np.float64)
+        if a.shape != (2,):
+            raise ValueError(f'angles_rad must have shape (2,), got {a.shape}')
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f'angles_rad must be finite, got {a}')
+        low, high = self.joint_limits
+        if np.any(a < low - 1e-9) or np.any(a > high + 1e-9):
+            raise ValueError(f'angles_rad {a} outside the joint limits [{low}, {high}]')
+        self._targets = np.clip(a, low, high)
+        self._command()
+
+    def advance(self, n_substeps=1):
+        """Run ``n_substeps`` physics steps, rolling the wheel along the body's heading."""
+        if int(n_substeps) != n_substeps or n_substeps < 0:
+            raise ValueError(f'n_substeps must be an int >= 0, got {n_substeps!r}')
+        cid = self._cid
+        left = int(n_substeps)
+        while left > 0:
+            chunk = min(left, ENCODER_SUBSTEPS)
+            for _ in range(chunk):
+                pb.stepSimulation(physicsClientId=cid)
+            left -= chunk
+            self._roll_wheel()
+        self.sim_time += n_substeps / self.physics_hz
+
+    def step_period(self, angles_rad):
+        """Command ``angles_rad`` and run one control period; return the encoder count."""
+        self.set_targets(angles_rad)
+        self.advance(self.substeps_per_period)
+        return self.encoder.count
+
+    def joint_positions(self):
+        """Return the measured joint angles, float64[2] (rad)."""
+        states = pb.getJointStates(self._body, self._joints, physicsClientId=self._cid)
+        return np.array([s[0] for s in states])
+
+    def joint_velocities(self):
+        """Return the measured joint speeds, float64[2] (rad/s)."""
+        states = pb.getJointStates(self._body, self._joints, physicsClientId=self._cid)
+        return np.array([s[1] for s in states])
+
+    def encoder_count(self):
+        """Return the cumulative wheel pulse count (unbounded int)."""
+        return self.encoder.count
+
+    def base_pose(self):
+        """Return (position float64[3] m, quaternion float64[4] xyzw) of the base link."""
+        pos, orn = pb.getBasePositionAndOrientation(self._body, physicsClientId=self._cid)
+        return np.array(pos), np.array(orn)
+
+    def close(self):
+        """Disconnect the physics client (idempotent)."""
+        if getattr(self, '_cid', -1) >= 0:
+            with contextlib.suppress(pb.error):
+                pb.disconnect(physicsClientId=self._cid)
+            self._cid = -1
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def __del__(self):
+        self.close()
+
+    # -- internals ----------------------------------------------------------------------
+    def _command(self):
+        """Send the position targets to the two servo motors (speed and torque limited)."""
+        for j, q in zip(self._joints, self._targets):
+            pb.setJointMotorControl2(self._body, j, pb.POSITION_CONTROL, targetPosition=q,
+                                     force=self.servo.max_torque,
+                                     maxVelocity=self.servo.max_speed,
+                                     physicsClientId=self._cid)
+
+    def _roll_wheel(self):
+        """Roll the wheel by the base's displacement along its mean heading since last call."""
+        (x0, y0), (hx0, hy0) = self._last_xy, self._last_heading
+        (x1, y1), (hx1, hy1) = self._last_xy, self._last_heading = self._pose2d()
+        hx, hy = hx0 + hx1, hy0 + hy1
+        norm = math.hypot(hx, hy) or 1.0
+        self.encoder.roll(((x1 - x0) * hx + (y1 - y0) * hy) / norm)
+
+    def _pose2d(self):
+        """Return the base's (x, y) position and unit horizontal heading (plain floats)."""
+        pos, (x, y, z, w) = pb.getBasePositionAndOrientation(self._body,
+                                                             physicsClientId=self._cid)
+        # First column of the rotation matrix: the body's x axis in the world frame.
+        hx, hy = 1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + w * z)
+        norm = math.hypot(hx, hy) or 1.0
+        return (pos[0], pos[1]), (hx / norm, hy / norm)

@@ -1,0 +1,208 @@
+"""Actor-critic (Fig. 3, sec. 3.3): hand-computed updates, traces, episode ends, learning."""
+import numpy as np
+import pytest
+
+from btac_ros.core.actor_critic import accumulate_actor_trace, ActorCritic
+from btac_ros.core.envs.puddle_world import PuddleWorldEnv
+from btac_ros.core.softmax_policy import SoftmaxPolicy
+from btac_ros.core.tile_coding import TileCoder
+from btac_ros.core.tree_policy import BinaryTreePolicy
+
+
+class ScriptedRng:
+    """Stands in for a Generator: returns the scripted uniforms, fails if over-drawn."""
+
+    def __init__(self, uniforms):
+        self.uniforms = list(uniforms)
+
+    def random(self, size=None):
+        if size is None:
+            return self.uniforms.pop(0)
+        return np.array([self.uniforms.pop(0) for _ in range(size)])
+
+
+def _btac(uniforms, m=4):
+    ac = ActorCritic(BinaryTreePolicy.ordered(m, 2), 2)
+    ac.rng = ScriptedRng(uniforms)
+    return ac
+
+
+def test_accumulate_actor_trace_touches_path_rows_and_active_features():
+    e = np.zeros((3, 4))
+    accumulate_actor_trace(e, np.array([0, 2]), np.array([0.5, -0.25]), np.array([1, 3]),
+                           np.array([2.0, 4.0]))
+    np.testing.assert_allclose(e, [[0, 1.0, 0, 2.0], [0, 0, 0, 0], [0, -0.5, 0, -1.0]])
+
+
+def test_hand_computed_btac_updates():
+    # m = 4 ordered (eq. 4): node 0 = f1, node 1 = f2 (branch 1), node 2 = f3 (branch 0).
+    ac = _btac([0.2, 0.7, 0.9, 0.1])
+    x0, x1, x2 = np.array([1.0, 0.0]), np.array([0.0, 1.0]), np.array([1.0, 1.0])
+    # theta = 0 -> every f = 0.5. Root: 0.2 < 0.5 -> y = 1; node 1: 0.7 >= 0.5 -> y = 0.
+    assert ac.start(x0) == 1
+    # Step 1: r = -1. V(x0) = V(x1) = 0 -> delta = -1.
+    # Critic: e_v = x0 = (1, 0); w = 0.1 * -1 * e_v = (-0.1, 0); e_v -> (0.9, 0).
+    # Actor: e_pi[0] = (1 - 0.5) x0 = (0.5, 0), e_pi[1] = (0 - 0.5) x0 = (-0.5, 0);
+    # theta = 0.01 * -1 * e_pi; e_pi -> 0.9 e_pi.
+    # Next action at x1: theta . x1 = 0 -> f = 0.5; root 0.9 -> y = 0; node 2: 0.1 -> y = 1.
+    assert ac.step(-1.0, x1) == 2
+    assert ac.delta == pytest.approx(-1.0)
+    np.testing.assert_allclose(ac.critic.w, [-0.1, 0.0])
+    np.testing.assert_allclose(ac.critic.e_v, [0.9, 0.0])
+    np.testing.assert_allclose(ac.policy.theta, [[-0.005, 0], [0.005, 0], [0, 0]])
+    np.testing.assert_allclose(ac.e_pi, [[0.45, 0], [-0.45, 0], [0, 0]])
+    # Step 2: r = -2, terminal: delta = -2 + 0 - V(x1) = -2 - 0 = -2.
+    # Critic: e_v = (0.9, 1); w = (-0.1 - 0.2 * 0.9, -0.2) = (-0.28, -0.2).
+    # Actor: e_pi[0] += (0 - 0.5) x1 -> (0.45, -0.5); e_pi[2] += (1 - 0.5) x1 -> (0, 0.5);
+    # theta += 0.01 * -2 * e_pi: theta[0] = (-0.005 - 0.009, 0.01), theta[1] = (0.014, 0),
+    # theta[2] = (0, -0.01).
+    assert ac.step(-2.0, x2, terminated=True) is None
+    assert ac.delta == pytest.approx(-2.0)
+    np.testing.assert_allclose(ac.critic.w, [-0.28, -0.2])
+    np.testing.assert_allclose(ac.policy.theta, [[-0.014, 0.01], [0.014, 0], [0, -0.01]])
+    assert ac.rng.uniforms == []
+
+
+def test_truncation_bootstraps_and_termination_does_not():
+    x0, x1, x2 = np.array([1.0, 0.0]), np.array([0.0, 1.0]), np.array([1.0, 1.0])
+    ac = _btac([0.2, 0.7, 0.9, 0.1])
+    ac.start(x0)
+    ac.step(-1.0, x1)
+    # As above, w = (-0.1, 0) now; truncated: delta = -2 + V(x2) - V(x1) = -2 - 0.1 - 0.
+    assert ac.step(-2.0, x2, truncated=True) is None
+    assert ac.delta == pytest.approx(-2.1)
+    with pytest.raises(RuntimeError, match='start'):
+        ac.step(-1.0, x1)
+
+
+def test_hand_computed_flat_actor_critic_update():
+    ac = ActorCritic(SoftmaxPolicy(3, 2), 2)
+    # theta = 0: Pr = 1/3 each; u = 0.5 falls in the second third -> action 1.
+    ac.rng = ScriptedRng([0.5])
+    assert ac.start((np.array([0]), np.array([1.0]))) == 1
+    # delta = 3 - V(x0) = 3; w = 0.1 * 3 * x0 = (0.3, 0);
+    # e_pi = (1[j = 1] - 1/3) x0 -> theta = 0.01 * 3 * e_pi.
+    assert ac.step(3.0, np.array([0.0, 1.0]), terminated=True) is None
+    np.testing.assert_allclose(ac.critic.w, [0.3, 0.0])
+    np.testing.assert_allclose(ac.policy.theta, [[-0.01, 0], [0.02, 0], [-0.01, 0]])
+
+
+def test_traces_reset_at_episode_start():
+    ac = ActorCritic(BinaryTreePolicy.ordered(8, 3), 3, rng=0)
+    x = np.array([0.2, 0.3, 0.5])
+    ac.start(x)
+    ac.step(-1.0, x)
+    assert ac.critic.e_v.any() and ac.e_pi.any()
+    ac.start(x)
+    assert not ac.critic.e_v.any() and not ac.e_pi.any()
+    # The first update of the new episode uses only x: e_v = x before the decay.
+    w = ac.critic.w.copy()
+    ac.step(0.0, x, terminated=True)
+    np.testing.assert_allclose(ac.critic.w - w, 0.1 * ac.delta * x)
+
+
+def test_not_learning_only_acts():
+    ac = ActorCritic(BinaryTreePolicy.grid((8, 8), 3), 3, rng=1)
+    ac.learning = False
+    x = np.array([0.2, 0.3, 0.5])
+    a = ac.start(x)
+    for _ in range(10):
+        a = ac.step(-5.0, x)
+        assert 0 <= a < 64
+    assert not ac.critic.w.any() and not ac.policy.theta.any()
+
+
+def test_same_seed_same_actions_and_parameters():
+    def run(seed):
+        tc = TileCoder()
+        ac = ActorCritic(BinaryTreePolicy.ordered(16, 140), 140, rng=seed)
+        rng = np.random.default_rng(0)
+        actions = [ac.start(tc.active(rng.random(2)))]
+        for _ in range(100):
+            actions.append(ac.step(rng.normal(), tc.active(rng.random(2))))
+        return actions, ac.state_dict()
+    a1, s1 = run(3)
+    a2, s2 = run(3)
+    a3, _ = run(4)
+    assert a1 == a2 and a1 != a3
+    np.testing.assert_array_equal(s1['theta'], s2['theta'])
+
+
+def test_state_dict_round_trip_and_bad_shapes():
+    ac = ActorCritic(SoftmaxPolicy(4, 3), 3, rng=0)
+    ac.start(np.ones(3))
+    ac.step(1.0, np.ones(3))
+    state = ac.state_dict()
+    other = ActorCritic(SoftmaxPolicy(4, 3), 3)
+    other.load_state_dict(state)
+    np.testing.assert_array_equal(other.policy.theta, ac.policy.theta)
+    np.testing.assert_array_equal(other.critic.w, ac.critic.w)
+    state['w'][0] = 99.0                      # a copy: the learner is unchanged
+    assert ac.critic.w[0] != 99.0
+    with pytest.raises(ValueError, match="'theta'"):
+        other.load_state_dict({'w': np.zeros(3), 'theta': np.zeros((3, 3))})
+    with pytest.raises(ValueError, match="'w'"):
+        other.load_state_dict({'theta': np.zeros((4, 3))})
+    with pytest.raises(ValueError, match="'w'"):
+        other.load_state_dict({'w': [np.nan, 0, 0], 'theta': np.zeros((4, 3))})
+    np.testing.assert_array_equal(other.policy.theta, ac.policy.theta)
+
+
+def test_bad_input():
+    with pytest.raises(ValueError, match='n_features'):
+        ActorCritic(BinaryTreePolicy.ordered(4, 3), 5)
+    with pytest.raises(ValueError, match='alpha_pi'):
+        ActorCritic(BinaryTreePolicy.ordered(4, 3), 3, alpha_pi=-1.0)
+    ac = ActorCritic(BinaryTreePolicy.ordered(4, 3), 3, rng=0)
+    with pytest.raises(RuntimeError, match='start'):
+        ac.step(0.0, np.ones(3))
+    with pytest.raises(ValueError, match='x'):
+        ac.start(np.ones(4))
+    ac.start(np.ones(3))
+    with pytest.raises(ValueError, match='x_next'):
+        ac.step(0.0, [1.0, np.nan, 0.0])
+    with pytest.raises(ValueError, match='reward'):
+        ac.step(np.nan, np.ones(3))
+    # Rejected input changed nothing: the episode goes on.
+    assert not ac.policy.theta.any()
+    assert ac.step(0.0, np.ones(3)) is not None
+
+
+def test_btac_improves_on_puddle_world():
+    """50 episodes of BTAC at m = 8: late episodes cost far less than the first ones."""
+    m = 8
+    tc = TileCoder()
+    env = PuddleWorldEnv(m)
+    seeds = np.random.SeedSequence(2024).spawn(2)
+    ac = ActorCritic(BinaryTreePolicy.ordered(m, tc.n_features), tc.n_features, rng=seeds[0])
+    obs, _ = env.reset(seed=int(seeds[1].generate_state(1)[0]))
+    costs = []
+    for episode in range(50):
+        if episode:
+            obs, _ = env.reset()
+        a = ac.start(tc.active(obs))
+        cost = 0.0
+        while a is not None:
+            obs, r, terminated, truncated, _ = env.step(a)
+            cost -= r
+            a = ac.step(r, tc.active(obs), terminated, truncated)
+        costs.append(cost)
+    early, late = np.mean(costs[:5]), np.mean(costs[40:])
+    assert late < 0.4 * early, (early, late)
+
+
+def test_reused_feature_buffers_do_not_leak_into_the_update():
+    def run(reuse):
+        ac = ActorCritic(BinaryTreePolicy.ordered(4, 3), 3, rng=0)
+        buf_idx, buf_val = np.array([0, 2]), np.array([0.5, 0.5])
+        ac.start((buf_idx, buf_val))
+        if reuse:                     # overwrite the caller's arrays in place
+            buf_idx[:] = [1, 2]
+            buf_val[:] = [9.0, 9.0]
+            ac.step(-1.0, (buf_idx, buf_val))
+        else:
+            ac.step(-1.0, (np.array([1, 2]), np.array([9.0, 9.0])))
+        return ac.state_dict()
+    a, b = run(True), run(False)
+    np.testing.assert_array_equal(a['w'], b['w'])
+    np.testing.assert_array_equal(a['theta'], b['theta'])

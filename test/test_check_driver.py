@@ -1,0 +1,209 @@
+"""``btac check-driver``: pure helpers, option errors, and runs against live fake drivers."""
+import math
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+
+import pytest
+
+from btac_ros import cli
+from btac_ros.ros import check_driver as cd
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+FAKE = ROOT / 'test' / 'fake_drivers.py'
+LIMITS = '--limits=-0.7:0.7'
+
+
+def parse(*argv):
+    return cli.build_parser(['check-driver', *argv]).parse_args(['check-driver', *argv])
+
+
+def table(stdout):
+    """Rows of the printed table: {check name: (PASS|FAIL|SKIP, reason)}."""
+    rows = {}
+    for line in stdout.splitlines()[1:]:
+        for result in ('  PASS  ', '  FAIL  ', '  SKIP  '):
+            if result in line:
+                name, reason = line.split(result, 1)
+                rows[name.strip()] = (result.strip(), reason.strip())
+    return rows
+
+
+# --- pure helpers ---------------------------------------------------------------------------
+
+def test_counter_delta_wraps_at_the_counter_width():
+    assert cd.counter_delta(65530, 4, 16) == 10          # forward over the 16-bit wrap
+    assert cd.counter_delta(4, 65530, 16) == -10
+    assert cd.counter_delta(2**31 - 3, -2**31 + 2, 32) == 5
+    assert cd.counter_delta(-2**31 + 2, 2**31 - 3, 32) == -5
+    assert cd.counter_delta(100, 40, 32) == -60
+    assert cd.counter_delta(2**31 - 1, -2**31, 64) == -(2**32 - 1)  # no wrap at 64 bits
+
+
+def test_move_targets_stay_inside_and_head_for_the_middle():
+    low, high = (-0.7, 0.0), (0.7, 0.2)
+    targets = cd.move_targets([0.69, 0.01], low, high, 0.1)
+    assert targets[0] == pytest.approx(0.59)              # near the top: moves down
+    assert targets[1] == pytest.approx(0.06)              # range/4 = 0.05 caps the step
+    for t, lo, hi in zip(cd.move_targets([0.7, 0.2], low, high, 5.0), low, high):
+        assert lo <= t <= hi
+
+
+def test_encoder_stats_flags_an_impossible_jump_but_not_a_wrap():
+    stats = cd.EncoderStats(16, max_pulse_rate=2000.0)
+    for i, count in enumerate((65530, 65534, 2, 6)):        # wraps, 4 pulses per 20 ms
+        stats.add(i * 0.02, count)
+    assert stats.jumps == [] and stats.total == 12
+    stats.add(0.08, 30000)                                   # 29994 pulses in 20 ms
+    assert len(stats.jumps) == 1
+    check = cd.encoder_check(stats, cd.config_from_args(parse('--encoder-bits', '16')))
+    assert check.ok is False and 'impossible jump' in check.reason
+
+
+def test_joint_state_stats_count_each_kind_of_bad_message():
+    stats = cd.JointStateStats(('joint1', 'joint2'), (-0.7, -0.7), (0.7, 0.7), 0.05)
+    stats.add(0.0, ['joint2', 'joint1'], [0.2, 0.1])        # matched by name, not order
+    assert stats.latest == [0.1, 0.2]
+    stats.add(0.1, ['joint1'], [0.1])                       # joint2 missing
+    stats.add(0.2, ['joint1', 'joint2'], [0.1])             # arrays of different lengths
+    stats.add(0.3, ['joint1', 'joint2'], [math.nan, 0.0])
+    stats.add(0.4, ['joint1', 'joint2'], [0.0, 0.9])        # beyond 0.7 + 0.05
+    assert (stats.missing, stats.malformed) == (1, 1)
+    assert stats.non_finite == {'joint1': 1} and stats.out_of_range == {'joint2': 0.9}
+    assert stats.latest == [0.0, 0.9]
+
+
+def test_format_table_reports_failures():
+    text = cd.format_table([cd.Check('a', True, 'fine'), cd.Check('b', False, 'broken'),
+                            cd.Check('c', None, 'skipped: x')])
+    assert table(text) == {'a': ('PASS', 'fine'), 'b': ('FAIL', 'broken'),
+                           'c': ('SKIP', 'skipped: x')}
+    assert text.splitlines()[-1] == '1 check(s) failed'
+
+
+def test_params_file_gives_joints_and_limits(tmp_path):
+    path = tmp_path / 'learner.yaml'
+    path.write_text('learner:\n  ros__parameters:\n    joints: [hip, knee]\n'
+                    '    angle_low: [-0.5, -0.4]\n    angle_high: 0.6\n')
+    config = cd.config_from_args(parse('--params-file', str(path)))
+    assert config.joints == ('hip', 'knee')
+    assert config.low == (-0.5, -0.4) and config.high == (0.6, 0.6)
+
+
+@pytest.mark.parametrize('argv, field', [
+    (('--encoder-bits', '12'), '--encoder-bits'),
+    (('--limits=0.5:0.1',), '--limits'),
+    (('--limits=a:b',), '--limits'),
+    (('--limits=-1:1,-1:1,-1:1',), '--limits'),
+    (('--duration', '0'), '--duration'),
+    (('--min-rate', 'nan'), '--min-rate'),
+    (('--joints', 'a,a'), '--joints'),
+    (('--move',), '--move'),
+    (('--move', LIMITS, '--move-size', '0.01'), '--move-size'),
+    (('--params-file', '/nonexistent/learner.yaml'), '--params-file'),
+])
+def test_bad_options_are_one_line_and_exit_2(argv, field, capsys):
+    assert cd.run(parse(*argv)) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith('btac check-driver: error: ' + field)
+
+
+def test_bad_params_file_names_the_field(tmp_path, capsys):
+    path = tmp_path / 'learner.yaml'
+    path.write_text('learner:\n  ros__parameters:\n    joints: [a, b]\n    angle_low: x\n'
+                    '    angle_high: 1.0\n')
+    assert cd.run(parse('--params-file', str(path))) == 2
+    assert 'angle_low' in capsys.readouterr().err
+
+
+# --- against live fake drivers ----------------------------------------------------------------
+
+FAULTS = ('none', 'wrong-names', 'nan', 'silent-encoder', 'encoder-jump', 'command-qos')
+
+
+def namespace(fault):
+    return 'fake_' + fault.replace('-', '_')
+
+
+def spawn(argv):
+    """Start a child in its own process group, with this process's environment."""
+    return subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=os.environ.copy(), start_new_session=True)
+
+
+def stop(*procs):
+    """End the children's whole process groups: SIGTERM all, then SIGKILL any left."""
+    for proc in procs:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGTERM)
+    for proc in procs:
+        try:
+            proc.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+        for stream in (proc.stdout, proc.stderr):
+            stream.close()
+
+
+def check_driver_argv(ns, *extra):
+    return [sys.executable, '-m', 'btac_ros.cli', 'check-driver', LIMITS, '--duration', '1',
+            '--discovery-timeout', '4', '--namespace', ns, *extra]
+
+
+@pytest.fixture(scope='module')
+def reports():
+    """Run check-driver against every fake driver (and an empty namespace) at once.
+
+    DDS discovery takes seconds here, so the runs overlap instead of queueing;
+    returns {fault: (exit status, table rows, stdout)}.
+    """
+    fakes, checks = {}, {}
+    try:
+        for fault in FAULTS:
+            fakes[fault] = spawn([sys.executable, str(FAKE), '--fault', fault, '--low', '-0.7',
+                                  '--high', '0.7', '--namespace', namespace(fault)])
+        for fault, proc in fakes.items():
+            assert 'ready' in proc.stdout.readline(), f'fake driver {fault} did not start'
+        for fault in (*FAULTS, 'nobody'):
+            extra = ('--move',) if fault == 'none' else ()
+            checks[fault] = spawn(check_driver_argv(namespace(fault), *extra))
+        results = {}
+        for fault, proc in checks.items():
+            out, err = proc.communicate(timeout=60)
+            results[fault] = (proc.returncode, table(out), out + err)
+        yield results
+    finally:
+        stop(*checks.values(), *fakes.values())
+
+
+def test_conforming_fake_driver_passes_with_move(reports):
+    status, rows, out = reports['none']
+    assert status == 0, out
+    assert len(rows) == 10 and all(result == 'PASS' for result, _ in rows.values()), out
+    assert 'reached in' in rows['commanded move'][1]
+
+
+@pytest.mark.parametrize('fault, row, words', [
+    ('wrong-names', 'joint_states names', 'missing joint1, joint2; got elbow, shoulder'),
+    ('nan', 'joint_states finite', 'NaN/inf position in joint1'),
+    ('silent-encoder', 'wheel_encoder rate', 'no messages'),
+    ('encoder-jump', 'wheel_encoder plausible', 'impossible jump'),
+    ('command-qos', 'commands subscribers', 'Volatile publisher and transient local'),
+])
+def test_broken_fake_driver_fails_on_its_line(reports, fault, row, words):
+    status, rows, out = reports[fault]
+    assert status == 1, out
+    assert rows[row][0] == 'FAIL' and words in rows[row][1], out
+    failed = {name for name, (result, _) in rows.items() if result == 'FAIL'}
+    assert failed == {row}, out
+
+
+def test_nothing_running_fails_every_rate(reports):
+    status, rows, out = reports['nobody']
+    assert status == 1, out
+    for row in ('joint_states rate', 'wheel_encoder rate', 'joint_states publishers',
+                'commands subscribers'):
+        assert rows[row][0] == 'FAIL', out

@@ -1,0 +1,96 @@
+"""Flat Boltzmann policy (eq. 10): probabilities, stability, gradient, sampling."""
+import math
+
+import numpy as np
+import pytest
+
+from btac_ros.core.softmax_policy import SoftmaxPolicy
+
+
+def test_probabilities_follow_eq_10():
+    p = SoftmaxPolicy(3, 2)
+    p.theta[:] = [[1.0, 0.0], [2.0, 1.0], [0.0, -1.0]]
+    x = np.array([1.0, 0.5])
+    pref = np.array([1.0, 2.5, -0.5])            # theta_k . x
+    expected = np.exp(pref) / np.exp(pref).sum()
+    np.testing.assert_allclose(p.probs(x), expected, rtol=1e-14)
+    assert p.log_prob(x, 1) == pytest.approx(math.log(expected[1]))
+
+
+def test_uniform_at_zero_and_stable_for_huge_preferences():
+    p = SoftmaxPolicy(5, 1)
+    np.testing.assert_allclose(p.probs([1.0]), [0.2] * 5)
+    p.theta[:, 0] = [1000.0, 999.0, -1000.0, 0.0, 1000.0]
+    pi = p.probs([1.0])
+    assert np.all(np.isfinite(pi)) and pi.sum() == pytest.approx(1.0)
+    assert pi[0] == pytest.approx(pi[4]) and pi[1] == pytest.approx(pi[0] / math.e)
+    assert np.isfinite(p.log_prob([1.0], 2))
+
+
+@pytest.mark.parametrize('m', [2, 4, 7, 64])
+def test_eligibility_is_the_gradient_of_log_pi(m):
+    p = SoftmaxPolicy(m, 3)
+    rng = np.random.default_rng(m)
+    p.theta[:] = rng.normal(size=p.theta.shape)
+    x = rng.normal(size=3)
+    h = 1e-6
+    for a in rng.choice(m, size=2, replace=False):
+        rows, coef = p.eligibility(x, a)
+        analytic = np.zeros_like(p.theta)
+        analytic[rows] = np.outer(coef, x)
+        numeric = np.zeros_like(p.theta)
+        for j in range(m):
+            for i in range(3):
+                old = p.theta[j, i]
+                p.theta[j, i] = old + h
+                up = p.log_prob(x, a)
+                p.theta[j, i] = old - h
+                down = p.log_prob(x, a)
+                p.theta[j, i] = old
+                numeric[j, i] = (up - down) / (2 * h)
+        np.testing.assert_allclose(analytic, numeric, atol=1e-7)
+
+
+def test_eligibility_formula_by_hand():
+    p = SoftmaxPolicy(3, 2)
+    # theta = 0: Pr = 1/3 each; chosen k = 1: coef = (-1/3, 2/3, -1/3).
+    rows, coef = p.eligibility(np.array([2.0, 0.0]), 1)
+    assert rows.tolist() == [0, 1, 2]
+    np.testing.assert_allclose(coef, [-1 / 3, 2 / 3, -1 / 3])
+
+
+def test_sampling_frequencies_match_pi():
+    p = SoftmaxPolicy(6, 2)
+    rng = np.random.default_rng(1)
+    p.theta[:] = rng.normal(size=p.theta.shape)
+    x = np.array([0.7, -0.4])
+    pi = p.probs(x)
+    n = 8000
+    counts = np.bincount([p.sample(x, rng)[0] for _ in range(n)], minlength=6)
+    chi2 = ((counts - n * pi) ** 2 / (n * pi)).sum()
+    assert chi2 < 5 + 5 * math.sqrt(10), chi2
+
+
+def test_sample_returns_the_eligibility_of_its_action():
+    p = SoftmaxPolicy(4, 2)
+    p.theta[:] = np.random.default_rng(2).normal(size=p.theta.shape)
+    a, rows, coef = p.sample((np.array([1]), np.array([0.5])), np.random.default_rng(0))
+    np.testing.assert_allclose(coef, p.eligibility(np.array([0.0, 0.5]), a)[1])
+
+
+@pytest.mark.parametrize('m', [1, 0, 3.5])
+def test_bad_number_of_actions(m):
+    with pytest.raises(ValueError, match='n_actions'):
+        SoftmaxPolicy(m, 2)
+
+
+@pytest.mark.parametrize('x', [np.ones(3), [np.nan, 1.0], (np.array([2]), np.array([1.0]))])
+def test_bad_features(x):
+    with pytest.raises(ValueError, match='x'):
+        SoftmaxPolicy(3, 2).probs(x)
+
+
+@pytest.mark.parametrize('a', [3, -1, 0.5])
+def test_bad_action(a):
+    with pytest.raises(ValueError, match='action'):
+        SoftmaxPolicy(3, 2).eligibility(np.ones(2), a)

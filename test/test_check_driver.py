@@ -83,13 +83,27 @@ def test_format_table_reports_failures():
     assert text.splitlines()[-1] == '1 check(s) failed'
 
 
-def test_params_file_gives_joints_and_limits(tmp_path):
+def test_params_file_gives_joints_limits_and_encoder(tmp_path):
     path = tmp_path / 'learner.yaml'
     path.write_text('learner:\n  ros__parameters:\n    joints: [hip, knee]\n'
-                    '    angle_low: [-0.5, -0.4]\n    angle_high: 0.6\n')
+                    '    joint_low: [-0.5, -0.4]\n    joint_high: 0.6\n'
+                    '    encoder_bits: 16\n    max_pulses_per_step: 100\n'
+                    '    control_period: 0.25\n    angle_tolerance: 0.1\n')
     config = cd.config_from_args(parse('--params-file', str(path)))
     assert config.joints == ('hip', 'knee')
     assert config.low == (-0.5, -0.4) and config.high == (0.6, 0.6)
+    assert config.encoder_bits == 16 and config.max_pulse_rate == pytest.approx(400.0)
+    assert config.limit_margin == 0.1
+    config = cd.config_from_args(parse('--params-file', str(path), '--encoder-bits', '32',
+                                       '--joints', 'a,b', '--limits=-1:1'))
+    assert config.encoder_bits == 32 and config.joints == ('a', 'b')   # options win
+    assert config.low == (-1.0, -1.0)
+
+
+def test_shipped_learner_config_is_readable():
+    config = cd.config_from_args(parse('--params-file', str(ROOT / 'config' / 'learner.yaml')))
+    assert len(config.joints) == len(config.low) == len(config.high)
+    assert all(lo < hi for lo, hi in zip(config.low, config.high))
 
 
 @pytest.mark.parametrize('argv, field', [
@@ -100,6 +114,7 @@ def test_params_file_gives_joints_and_limits(tmp_path):
     (('--duration', '0'), '--duration'),
     (('--min-rate', 'nan'), '--min-rate'),
     (('--joints', 'a,a'), '--joints'),
+    (('--namespace', 'robot 1'), '--namespace'),
     (('--move',), '--move'),
     (('--move', LIMITS, '--move-size', '0.01'), '--move-size'),
     (('--params-file', '/nonexistent/learner.yaml'), '--params-file'),
@@ -110,12 +125,18 @@ def test_bad_options_are_one_line_and_exit_2(argv, field, capsys):
     assert len(err) == 1 and err[0].startswith('btac check-driver: error: ' + field)
 
 
-def test_bad_params_file_names_the_field(tmp_path, capsys):
+@pytest.mark.parametrize('body, field', [
+    ('joints: [a, b]\n    joint_low: x\n    joint_high: 1.0', 'joint_low'),
+    ('joint_low: [0, 0, 0]\n    joint_high: 1.0', 'joint_low'),
+    ('max_pulses_per_step: 100\n    control_period: 0', 'control_period'),
+    ('joints: joint1', 'joints'),
+])
+def test_bad_params_file_names_the_field(tmp_path, capsys, body, field):
     path = tmp_path / 'learner.yaml'
-    path.write_text('learner:\n  ros__parameters:\n    joints: [a, b]\n    angle_low: x\n'
-                    '    angle_high: 1.0\n')
+    path.write_text('learner:\n  ros__parameters:\n    ' + body + '\n')
     assert cd.run(parse('--params-file', str(path))) == 2
-    assert 'angle_low' in capsys.readouterr().err
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and field in err[0]
 
 
 # --- against live fake drivers ----------------------------------------------------------------
@@ -149,34 +170,62 @@ def stop(*procs):
 
 
 def check_driver_argv(ns, *extra):
-    return [sys.executable, '-m', 'btac_ros.cli', 'check-driver', LIMITS, '--duration', '1',
-            '--discovery-timeout', '4', '--namespace', ns, *extra]
+    # Discovery takes about 2 s here; a complete graph ends the wait early.
+    return [sys.executable, '-m', 'btac_ros.cli', 'check-driver', '--duration', '1',
+            '--discovery-timeout', '8', '--namespace', ns, *extra]
+
+
+def simulator_argv(ns, mode):
+    return [sys.executable, '-m', 'btac_ros.ros.simulator_node', '--ros-args', '-p',
+            f'mode:={mode}', '-r', f'__ns:=/{ns}']
 
 
 @pytest.fixture(scope='module')
 def reports():
-    """Run check-driver against every fake driver (and an empty namespace) at once.
+    """Run check-driver against every fake driver, the simulator and nobody, all at once.
 
     DDS discovery takes seconds here, so the runs overlap instead of queueing;
-    returns {fault: (exit status, table rows, stdout)}.
+    returns {case: (exit status, table rows, stdout and stderr)}.
     """
-    fakes, checks = {}, {}
+    drivers, checks = {}, {}
+    params = ('--params-file', str(ROOT / 'config' / 'learner.yaml'))
+    # The simulator needs longer to appear (pybullet, URDF); it has no 'ready' line.
+    slow = ('--discovery-timeout', '20')
     try:
+        for mode in ('realtime', 'lockstep'):
+            drivers[mode] = spawn(simulator_argv('sim_' + mode, mode))
         for fault in FAULTS:
-            fakes[fault] = spawn([sys.executable, str(FAKE), '--fault', fault, '--low', '-0.7',
-                                  '--high', '0.7', '--namespace', namespace(fault)])
-        for fault, proc in fakes.items():
-            assert 'ready' in proc.stdout.readline(), f'fake driver {fault} did not start'
-        for fault in (*FAULTS, 'nobody'):
+            drivers[fault] = spawn([sys.executable, str(FAKE), '--fault', fault, '--low',
+                                    '-0.7', '--high', '0.7', '--namespace', namespace(fault)])
+        for fault in FAULTS:
+            assert 'ready' in drivers[fault].stdout.readline(), f'fake {fault} did not start'
+        for mode in ('realtime', 'lockstep'):
+            checks[mode] = spawn(check_driver_argv('sim_' + mode, *params, *slow, '--move'))
+        for fault in FAULTS:
             extra = ('--move',) if fault == 'none' else ()
-            checks[fault] = spawn(check_driver_argv(namespace(fault), *extra))
+            checks[fault] = spawn(check_driver_argv(namespace(fault), LIMITS, *extra))
+        checks['nobody'] = spawn(check_driver_argv('nobody', LIMITS, '--discovery-timeout', '3'))
         results = {}
-        for fault, proc in checks.items():
-            out, err = proc.communicate(timeout=60)
-            results[fault] = (proc.returncode, table(out), out + err)
+        for case, proc in checks.items():
+            out, err = proc.communicate(timeout=90)
+            results[case] = (proc.returncode, table(out), out + err)
         yield results
     finally:
-        stop(*checks.values(), *fakes.values())
+        stop(*checks.values(), *drivers.values())
+
+
+def test_simulator_in_real_time_passes_with_move(reports):
+    status, rows, out = reports['realtime']
+    assert status == 0, out
+    assert len(rows) == 10 and all(result == 'PASS' for result, _ in rows.values()), out
+
+
+def test_lockstep_simulator_fails_the_rates_and_says_why(reports):
+    status, rows, out = reports['lockstep']
+    assert status == 1, out
+    failed = {name for name, (result, _) in rows.items() if result == 'FAIL'}
+    assert failed == {'joint_states rate', 'wheel_encoder rate'}, out
+    assert '/clock is published' in rows['joint_states rate'][1], out
 
 
 def test_conforming_fake_driver_passes_with_move(reports):

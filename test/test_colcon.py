@@ -3,12 +3,14 @@
 The package sources are copied into a temporary workspace and built with the colcon from
 the test's environment. The installed executables are then found the way ``ros2 run``
 finds them: after sourcing ``install/setup.sh``, through the ament index prefix of the
-package, at ``<prefix>/lib/btac_ros/<exe>``.
+package, at ``<prefix>/lib/btac_ros/<exe>``; both answer ``--help`` and run five lockstep
+steps together.
 """
 import json
 import os
 import pathlib
 import shutil
+import signal
 import subprocess
 import sys
 
@@ -18,19 +20,14 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 SOURCES = ('package.xml', 'setup.py', 'setup.cfg', 'resource', 'btac_ros', 'config')
 EXECUTABLES = ('learner', 'simulator')
 
-# Runs after `. install/setup.sh`, prints what ros2 run would find and what it gives.
-FIND_AND_RUN = """
-import json, os, subprocess, sys
+# Runs after `. install/setup.sh`: the environment and what ros2 run would find.
+FIND = """
+import json, os
 from ament_index_python.packages import get_package_prefix, get_package_share_directory
 import btac_ros
-prefix = get_package_prefix('btac_ros')
-out = {'prefix': prefix, 'share': get_package_share_directory('btac_ros'),
-       'module': btac_ros.__file__, 'runs': {}}
-for exe in sys.argv[1:]:
-    r = subprocess.run([os.path.join(prefix, 'lib', 'btac_ros', exe), '--help'],
-                       capture_output=True, text=True, timeout=60)
-    out['runs'][exe] = [r.returncode, r.stdout, r.stderr]
-print(json.dumps(out))
+print(json.dumps({'prefix': get_package_prefix('btac_ros'),
+                  'share': get_package_share_directory('btac_ros'),
+                  'module': btac_ros.__file__, 'env': dict(os.environ)}))
 """
 
 
@@ -81,20 +78,48 @@ def test_colcon_build_installs_a_package_ros2_run_can_start(tmp_path):
         assert interpreter == shebang(colcon), interpreter
 
     found = subprocess.run(
-        ['bash', '-c', '. install/setup.sh && code=$1 && shift && exec "$0" -c "$code" "$@"',
-         sys.executable,
-         FIND_AND_RUN, *EXECUTABLES],
-        cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120)
+        ['bash', '-c', '. install/setup.sh && exec "$0" -c "$1"', sys.executable, FIND],
+        cwd=tmp_path, env=env, capture_output=True, text=True, timeout=60)
     assert found.returncode == 0, found.stderr
     found = json.loads(found.stdout.strip().splitlines()[-1])
     assert pathlib.Path(found['prefix']) == prefix
     assert pathlib.Path(found['share']) == share
     # The sourced workspace shadows the editable install of the source tree.
     assert pathlib.Path(found['module']).is_relative_to(prefix), found['module']
-    for exe in EXECUTABLES:
-        status, stdout, stderr = found['runs'][exe]
-        assert status == 0, f'{exe} --help: {stderr}'
-        params = yaml.safe_load((ROOT / 'config' / f'{exe}.yaml').read_text())
+    sourced = found['env']
+    exe = {name: str(pathlib.Path(found['prefix']) / 'lib' / 'btac_ros' / name)
+           for name in EXECUTABLES}
+
+    for name in EXECUTABLES:
+        result = subprocess.run([exe[name], '--help'], env=sourced, capture_output=True,
+                                text=True, timeout=60)
+        assert result.returncode == 0, f'{name} --help: {result.stderr}'
+        params = yaml.safe_load((ROOT / 'config' / f'{name}.yaml').read_text())
         (node_params,) = [v['ros__parameters'] for v in params.values()]
-        for name in node_params:
-            assert name in stdout, f'{exe} --help does not list parameter {name}'
+        for param in node_params:
+            assert param in result.stdout, f'{name} --help does not list parameter {param}'
+
+    # A few lockstep steps with the installed executables and the installed config files.
+    summary = tmp_path / 'summary.json'
+    simulator = subprocess.Popen(
+        [exe['simulator'], '--ros-args', '--params-file', str(share / 'config' / 'simulator.yaml'),
+         '-r', '__ns:=/colcon_test'],
+        env=sourced, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+        start_new_session=True)
+    try:
+        learner = subprocess.run(
+            [exe['learner'], '--ros-args', '--params-file', str(share / 'config' / 'learner.yaml'),
+             '-r', '__ns:=/colcon_test', '-p', 'max_steps:=5', '-p', f'summary_path:={summary}'],
+            env=sourced, capture_output=True, text=True, timeout=60)
+    finally:
+        os.killpg(simulator.pid, signal.SIGTERM)
+        try:
+            simulator.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            os.killpg(simulator.pid, signal.SIGKILL)
+            simulator.wait()
+        sim_err = simulator.stderr.read()
+        simulator.stderr.close()
+    assert learner.returncode == 0, learner.stderr + sim_err
+    assert simulator.returncode == 0, sim_err
+    assert json.loads(summary.read_text())['steps'] == 5

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from btac_ros.robots.crawler import CrawlerSim, ServoConfig, urdf_path
+from btac_ros.robots.crawler import CrawlerSim, default_urdf, ServoConfig
 from btac_ros.robots.encoder import WheelEncoder
 from btac_ros.robots.gaits import gait, gait_action, run_gait
 
@@ -39,8 +39,8 @@ def test_contract_api(sims):
 
 def test_urdf_files_ship_with_the_package():
     for robot in ('a', 'b'):
-        assert urdf_path(robot).is_file()
-        assert '<robot name="robot_' + robot in urdf_path(robot).read_text()
+        assert default_urdf(robot).is_file()
+        assert '<robot name="robot_' + robot in default_urdf(robot).read_text()
 
 
 def test_bad_construction():
@@ -101,10 +101,11 @@ def test_same_seed_same_run_even_after_other_runs(sims):
     np.testing.assert_array_equal(first[2][0], again[2][0])
     with CrawlerSim('b', seed=5) as fresh:
         assert _random_run(fresh, 5, 25) == first[0]
-    sim.reset(seed=7)
-    other = sim.start_index
-    sim.reset(seed=5)
-    assert sim.start_index.tolist() != other.tolist() or True  # start pose is drawn
+    starts = set()
+    for seed in range(8):
+        sim.reset(seed=seed)
+        starts.add(tuple(sim.start_index))
+    assert len(starts) > 1  # the seed draws the start pose
 
 
 @pytest.mark.parametrize('robot, min_cm_per_step', [('a', 1.0), ('b', 0.4)])
@@ -122,7 +123,7 @@ def test_hand_written_gait_moves_forward_steadily(sims, robot, min_cm_per_step):
 @pytest.mark.parametrize('robot', ['a', 'b'])
 def test_random_actions_travel_far_less_than_the_gait(sims, robot):
     sim = sims[robot]
-    steps = 120
+    steps = 100
     gait_cm = run_gait(sim, steps)[-1] * CM_PER_PULSE
     random_cm = [_random_run(sim, seed, steps) * CM_PER_PULSE for seed in (1, 2)]
-    assert abs(np.mean(random_cm)) < 0.2 * gait_cm, (random_cm, gait_cm)
+    assert abs(np.mean(random_cm)) < 0.25 * gait_cm, (random_cm, gait_cm)

@@ -13,8 +13,11 @@ the wheel encoder count (and /clock). Each command answers one observation.
   again. So the simulator can never advance twice for one command. Untagged commands
   (another publisher) always advance.
 * Pairing (:class:`ObservationPairer`, learner side). After sending command k the learner
-  waits for a joint state with a newer stamp and an encoder message received after the
-  command, in either order; then it steps. A joint state with the stamp already answered is
+  waits for a joint state with a newer stamp and then an encoder message received after
+  that joint state; then it steps. The simulator publishes both from one thread in that
+  order, so a late copy of an older encoder message (a re-publication) can never be taken
+  for the new one; if the middleware ever delivered them the other way round, the step
+  waits for the re-send below and loses only time. A joint state with the stamp already answered is
   a duplicate (or the simulator's re-publication: the command was lost, so the learner sends
   it again at once). An older stamp means the simulator was reset or restarted: that
   observation starts a fresh transition (no TD update across it).
@@ -70,7 +73,7 @@ class CommandGate:
 
 
 class ObservationPairer:
-    """Learner side: pair a newer joint state with a later encoder reading."""
+    """Learner side: pair a newer joint state with the encoder reading that follows it."""
 
     NEW, DUPLICATE, BACKWARDS = 'new', 'duplicate', 'backwards'
 
@@ -95,16 +98,13 @@ class ObservationPairer:
             self.backwards += 1
             kind = self.BACKWARDS
         self._joint = (stamp, angles, kind)
+        self._encoder_fresh = False
         return kind
 
     def on_encoder(self, count):
-        """Record an encoder reading."""
+        """Record an encoder reading; it completes a pair only after a new joint state."""
         self._count = count
-        self._encoder_fresh = True
-
-    def command_sent(self):
-        """Record that a command was sent: the next step needs a later encoder reading."""
-        self._encoder_fresh = False
+        self._encoder_fresh = self._joint is not None
 
     def pop(self):
         """Return (stamp, angles, count, restarted) once a pair is complete, else None."""

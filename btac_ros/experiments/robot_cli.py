@@ -26,12 +26,15 @@ import time
 
 import numpy as np
 
+from btac_ros.robots.encoder import WheelEncoder
+
 ALGORITHMS = ('btac', 'flat')
 ROBOTS = ('a', 'b')
 PAPER = {'gamma': 0.9, 'alpha_pi': 0.1, 'alpha_v': 0.1, 'lambda_v': 0.9, 'lambda_pi': 0.9}
 SPEED_WINDOW = 200  # steps of the trailing window that defines "gait speed at step t"
 LAST = 1000  # the summary's "distance over the last 1000 steps"
 POSITIONS = 8
+CM_PER_PULSE = WheelEncoder().metres_per_pulse * 100.0  # 0.0471 cm
 
 
 def add_arguments(parser):
@@ -168,7 +171,7 @@ def summarise(results, robots, algorithms, seeds, steps, cm_per_pulse):
                          f'[{d_last.min():.1f}, {d_last.max():.1f}]; total at step {steps}: '
                          f'{d[:, -1].mean():.1f}')
     lines.append(f'gait speed at step t = distance over the trailing {SPEED_WINDOW} steps / '
-                 f'{SPEED_WINDOW}; reference = hand-written gait\'s mean speed over the run')
+                 f'{SPEED_WINDOW}; reference = mean speed of the hand-written gait over the run')
     for r in robots:
         gait = results[(r, 'gait', 0, steps)] * cm_per_pulse
         ref = gait[-1] / steps
@@ -256,8 +259,7 @@ def run(args):
     start = time.perf_counter()
     results = run_sweep(robots, algorithms, seeds, args.steps, max(jobs, 1))
     wall = time.perf_counter() - start
-    from btac_ros.robots.encoder import WheelEncoder
-    cm_per_pulse = WheelEncoder().metres_per_pulse * 100.0
+    cm_per_pulse = CM_PER_PULSE
     write_csv(out / 'distance.csv', results, robots, algorithms, seeds, args.steps, cm_per_pulse)
     if not args.no_plot:
         plot(out / 'distance.png', results, robots, algorithms, seeds, args.steps, cm_per_pulse)

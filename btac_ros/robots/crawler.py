@@ -10,13 +10,14 @@ import contextlib
 import math
 import os
 import pathlib
+import time
 
 import numpy as np
 
 from btac_ros.robots.encoder import WheelEncoder
 from btac_ros.robots.servo import ServoConfig
 
-__all__ = ['ServoConfig', 'CrawlerSim', 'ROBOTS', 'default_servo', 'urdf_path']
+__all__ = ['ServoConfig', 'CrawlerSim', 'ROBOTS', 'default_servo', 'default_urdf']
 
 URDF_DIR = pathlib.Path(__file__).resolve().parent / 'urdf'
 ROBOTS = ('a', 'b')
@@ -44,7 +45,7 @@ def default_servo(robot):
     return _DEFAULT_SERVOS[_check_robot(robot)]
 
 
-def urdf_path(robot):
+def default_urdf(robot):
     """Return the path of the URDF file shipped for ``robot`` ('a' or 'b')."""
     return URDF_DIR / f'robot_{_check_robot(robot)}.urdf'
 
@@ -92,7 +93,8 @@ class CrawlerSim:
     seed : int
         Seed of the start pose drawn at each :meth:`reset` without a seed.
     gui : bool
-        Open a PyBullet GUI window instead of DIRECT mode.
+        Open a PyBullet GUI window instead of DIRECT mode; the simulation then runs in real
+        time so a person can watch.
     urdf_path : path or None
         Robot model; None takes the shipped ``robot_<robot>.urdf``.
 
@@ -112,8 +114,7 @@ class CrawlerSim:
             servo = default_servo(robot)
         if not isinstance(servo, ServoConfig):
             raise ValueError(f'servo must be a ServoConfig or None, got {type(servo).__name__}')
-        path = pathlib.Path(urdf_path) if urdf_path is not None else URDF_DIR / \
-            f'robot_{robot}.urdf'
+        path = pathlib.Path(urdf_path) if urdf_path is not None else default_urdf(robot)
         if not path.is_file():
             raise FileNotFoundError(f'URDF file not found: {path}')
         self.control_period = float(control_period)
@@ -123,6 +124,8 @@ class CrawlerSim:
         self.urdf_path = path
         self.encoder = WheelEncoder()
         self._rng = np.random.default_rng(seed)
+        self.gui = bool(gui)
+        self._wall0 = None
         self._angles = servo.position_angles()
         self._targets = self._angles[:, 0].copy()
         with _quiet_stderr():
@@ -130,8 +133,12 @@ class CrawlerSim:
         if self._cid < 0:
             raise RuntimeError('could not connect to a PyBullet physics server')
         self._body = None
-        self._build_world()
-        self._check_model()
+        try:
+            self._build_world()
+            self._check_model()
+        except Exception:
+            self.close()
+            raise
         self.sim_time = 0.0
         self._index = np.zeros(2, dtype=np.int64)
         self.reset()
@@ -231,6 +238,7 @@ class CrawlerSim:
         self.encoder.reset()
         self._last_xy, self._last_heading = self._pose2d()
         self.sim_time = 0.0
+        self._wall0 = None
 
     def set_targets(self, angles_rad):
         """Command the servos to ``angles_rad`` (float64[2], within :attr:`joint_limits`)."""
@@ -258,6 +266,11 @@ class CrawlerSim:
             left -= chunk
             self._roll_wheel()
         self.sim_time += n_substeps / self.physics_hz
+        if self.gui:
+            # Real time for a person watching: wait until the wall clock catches up.
+            if self._wall0 is None:
+                self._wall0 = time.monotonic() - self.sim_time
+            time.sleep(max(0.0, self._wall0 + self.sim_time - time.monotonic()))
 
     def step_period(self, angles_rad):
         """Command ``angles_rad`` and run one control period; return the encoder count."""

@@ -11,6 +11,7 @@ It checks real-time drivers. A lockstep simulator publishes only after a command
 fails the rate checks; run the simulator in real-time mode to check it.
 """
 import math
+import re
 import sys
 import time
 from dataclasses import dataclass
@@ -59,8 +60,9 @@ class Check:
 
 def add_arguments(parser):
     parser.add_argument('--params-file', metavar='YAML',
-                        help='learner parameter file (e.g. config/learner.yaml) to read the '
-                             'joint names and angle ranges from')
+                        help='learner parameter file (e.g. config/learner.yaml): joints, '
+                             'joint_low, joint_high, angle_tolerance, encoder_bits, '
+                             'max_pulses_per_step and control_period are read from it')
     parser.add_argument('--joints', metavar='NAMES',
                         help='comma-separated joint names (default: from --params-file, '
                              'else joint1,joint2)')
@@ -87,13 +89,16 @@ def add_arguments(parser):
                         help='time allowed for the move to show in joint_states (default 2.0)')
     parser.add_argument('--tolerance', type=float, default=0.05, metavar='RAD',
                         help='how close a joint must get to the commanded angle (default 0.05)')
-    parser.add_argument('--limit-margin', type=float, default=0.05, metavar='RAD',
-                        help='how far outside the range a reading may be (default 0.05)')
-    parser.add_argument('--encoder-bits', type=int, default=32, metavar='BITS',
-                        help="width of the driver's pulse counter: 16, 32 or 64 (default 32)")
-    parser.add_argument('--max-pulse-rate', type=float, default=2000.0, metavar='PPS',
+    parser.add_argument('--limit-margin', type=float, metavar='RAD',
+                        help='how far outside the range a reading may be (default: the '
+                             "learner's angle_tolerance, else 0.05)")
+    parser.add_argument('--encoder-bits', type=int, metavar='BITS',
+                        help="width of the driver's pulse counter: 16, 32 or 64 (default: the "
+                             "learner's encoder_bits, else 32)")
+    parser.add_argument('--max-pulse-rate', type=float, metavar='PPS',
                         help='fastest physically possible encoder change in pulses/s '
-                             '(default 2000: 10 rev/s of a 200-pulse wheel)')
+                             "(default: the learner's max_pulses_per_step / control_period, "
+                             'else 2000, 10 rev/s of a 200-pulse wheel)')
 
 
 def run(args) -> int:
@@ -130,15 +135,19 @@ def load_learner_params(path):
 
 
 def limits_from_params(params, n_joints):
-    """Angle range per joint from learner parameters, or None when the file has none.
-
-    Accepts ``angle_low``/``angle_high`` (one value for all joints or one per joint).
-    """
-    if 'angle_low' not in params and 'angle_high' not in params:
+    """Angle range per joint from the learner's ``joint_low``/``joint_high``, or None."""
+    if 'joint_low' not in params and 'joint_high' not in params:
         return None
-    low = _per_joint(params.get('angle_low'), n_joints, 'angle_low')
-    high = _per_joint(params.get('angle_high'), n_joints, 'angle_high')
+    low = _per_joint(params.get('joint_low'), n_joints, 'joint_low')
+    high = _per_joint(params.get('joint_high'), n_joints, 'joint_high')
     return low, high
+
+
+def _param_number(params, field, default):
+    value = params.get(field, default)
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError(f'--params-file: {field} must be a number, got {value!r}')
+    return value
 
 
 def _per_joint(value, n_joints, field):
@@ -200,18 +209,31 @@ def config_from_args(args):
             if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
                 raise ValueError(f'--limits: range of {name} must be finite with low < high, '
                                  f'got {lo}:{hi}')
+    if args.max_pulse_rate is not None:
+        max_pulse_rate = args.max_pulse_rate
+    elif 'max_pulses_per_step' in params:
+        period = _param_number(params, 'control_period', 0.2)
+        if not period > 0:
+            raise ValueError(f'--params-file: control_period must be > 0, got {period}')
+        max_pulse_rate = _param_number(params, 'max_pulses_per_step', 0) / period
+    else:
+        max_pulse_rate = 2000.0
+    limit_margin = (args.limit_margin if args.limit_margin is not None
+                    else _param_number(params, 'angle_tolerance', 0.05))
+    encoder_bits = (args.encoder_bits if args.encoder_bits is not None
+                    else params.get('encoder_bits', 32))
     for option, value in (('--duration', args.duration), ('--min-rate', args.min_rate),
                           ('--discovery-timeout', args.discovery_timeout),
                           ('--move-size', args.move_size),
                           ('--move-timeout', args.move_timeout),
                           ('--tolerance', args.tolerance),
-                          ('--max-pulse-rate', args.max_pulse_rate)):
+                          ('--max-pulse-rate', max_pulse_rate)):
         if not (math.isfinite(value) and value > 0):
             raise ValueError(f'{option} must be a positive number, got {value}')
-    if not (math.isfinite(args.limit_margin) and args.limit_margin >= 0):
-        raise ValueError(f'--limit-margin must be >= 0, got {args.limit_margin}')
-    if args.encoder_bits not in ENCODER_BITS:
-        raise ValueError(f'--encoder-bits must be 16, 32 or 64, got {args.encoder_bits}')
+    if not (math.isfinite(limit_margin) and limit_margin >= 0):
+        raise ValueError(f'--limit-margin must be >= 0, got {limit_margin}')
+    if encoder_bits not in ENCODER_BITS:
+        raise ValueError(f'--encoder-bits must be 16, 32 or 64, got {encoder_bits}')
     if args.move and limits is None:
         raise ValueError('--move needs the joint limits (--limits or --params-file)')
     if args.move and args.move_size <= args.tolerance:
@@ -220,12 +242,15 @@ def config_from_args(args):
     namespace = args.namespace.strip()
     if namespace and not namespace.startswith('/'):
         namespace = '/' + namespace
+    namespace = namespace.rstrip('/')
+    if not re.fullmatch(r'(/[A-Za-z_][A-Za-z0-9_]*)*', namespace):
+        raise ValueError(f'--namespace: {args.namespace!r} is not a valid ROS namespace')
     return Config(joints=joints, low=tuple(low), high=tuple(high), duration=args.duration,
                   discovery_timeout=args.discovery_timeout, min_rate=args.min_rate,
-                  namespace=namespace.rstrip('/'), move=args.move,
+                  namespace=namespace, move=args.move,
                   move_size=args.move_size, move_timeout=args.move_timeout,
-                  tolerance=args.tolerance, limit_margin=args.limit_margin,
-                  encoder_bits=args.encoder_bits, max_pulse_rate=args.max_pulse_rate)
+                  tolerance=args.tolerance, limit_margin=limit_margin,
+                  encoder_bits=encoder_bits, max_pulse_rate=max_pulse_rate)
 
 
 # --- pure helpers -------------------------------------------------------------------------
@@ -330,15 +355,19 @@ class EncoderStats:
 
 
 def rate_check(name, stamps, start, end, min_rate, hint=''):
-    """Rate of the messages that arrived in the listening window [start, end]."""
+    """Rate of the messages that arrived in the listening window [start, end].
+
+    ``hint`` is added to the reason when the check fails.
+    """
     window = [t for t in stamps if start <= t <= end]
     if not window:
         return Check(name, False, f'no messages in {end - start:.1f} s' + hint)
     rate = len(window) / (end - start)
     edges = [start, *window, end]
     gap = max(b - a for a, b in zip(edges, edges[1:]))
-    return Check(name, rate >= min_rate,
-                 f'{rate:.1f} Hz (min {min_rate:g} Hz), longest gap {gap * 1000:.0f} ms')
+    ok = rate >= min_rate
+    return Check(name, ok, f'{rate:.1f} Hz (min {min_rate:g} Hz), longest gap '
+                           f'{gap * 1000:.0f} ms' + ('' if ok else hint))
 
 
 def joint_state_checks(stats, config):
@@ -359,7 +388,8 @@ def joint_state_checks(stats, config):
                       f'{stats.missing} of {n} messages lack a configured joint, '
                       f'{stats.malformed} have name/position arrays of different lengths')
     else:
-        names = Check('joint_states names', True, f'{", ".join(config.joints)} in all {n}')
+        names = Check('joint_states names', True,
+                      f'{", ".join(config.joints)} in all {n} messages')
     complete = n - stats.missing - stats.malformed
     if not complete:
         reason = 'skipped: no message carries all configured joints'
@@ -403,30 +433,42 @@ def encoder_check(stats, config):
 
 # --- QoS ------------------------------------------------------------------------------------
 
-def _profile(depth, reliability):
-    # Deadline and lease spelled out as infinite (what the middleware reports for an
-    # unset policy), so that they compare correctly with the QoS read from the graph.
-    from rclpy.duration import Infinite
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile
+def _as_reported(profile):
+    """Return the learner's profile with unset policies as the ROS graph reports them.
 
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=reliability,
-                      durability=DurabilityPolicy.VOLATILE, deadline=Infinite,
-                      liveliness=LivelinessPolicy.AUTOMATIC,
-                      liveliness_lease_duration=Infinite)
+    The middleware (Fast DDS) reports an unset deadline or lease as infinite, an unset
+    liveliness as automatic, unset reliability as reliable and durability as volatile;
+    comparing against those values avoids false "deadline" errors.
+    """
+    from rclpy.duration import Duration, Infinite
+    from rclpy.qos import DurabilityPolicy, LivelinessPolicy, QoSProfile, ReliabilityPolicy
+
+    reported = QoSProfile(**{name.lstrip('_'): getattr(profile, name.lstrip('_'))
+                             for name in QoSProfile.__slots__})
+    for name in ('deadline', 'liveliness_lease_duration'):
+        if getattr(reported, name) == Duration():
+            setattr(reported, name, Infinite)
+    if reported.liveliness == LivelinessPolicy.SYSTEM_DEFAULT:
+        reported.liveliness = LivelinessPolicy.AUTOMATIC
+    if reported.reliability == ReliabilityPolicy.SYSTEM_DEFAULT:
+        reported.reliability = ReliabilityPolicy.RELIABLE
+    if reported.durability == DurabilityPolicy.SYSTEM_DEFAULT:
+        reported.durability = DurabilityPolicy.VOLATILE
+    return reported
 
 
 def learner_sensor_qos():
     """QoS of the learner's joint_states and wheel_encoder subscriptions (sensor data)."""
-    from rclpy.qos import ReliabilityPolicy
+    from btac_ros.ros.qos import SENSOR_QOS
 
-    return _profile(5, ReliabilityPolicy.BEST_EFFORT)
+    return _as_reported(SENSOR_QOS)
 
 
 def learner_command_qos():
     """QoS of the learner's command publisher: reliable, volatile."""
-    from rclpy.qos import ReliabilityPolicy
+    from btac_ros.ros.qos import RELIABLE_QOS
 
-    return _profile(10, ReliabilityPolicy.RELIABLE)
+    return _as_reported(RELIABLE_QOS)
 
 
 def _count(n, noun):
@@ -524,9 +566,9 @@ def probe(config):
         window_end = time.monotonic()
 
         lockstep = ''
-        if not joint_stats.stamps and node.get_publishers_info_by_topic('/clock'):
+        if node.get_publishers_info_by_topic('/clock'):
             lockstep = ('; /clock is published: a lockstep simulator publishes only after a '
-                        'command, run it in real-time mode')
+                        'command, check it in real-time mode')
         checks = [rate_check('joint_states rate', joint_stats.stamps, window_start,
                              window_end, config.min_rate, lockstep)]
         checks += joint_state_checks(joint_stats, config)
@@ -535,7 +577,7 @@ def probe(config):
             others(node.get_publishers_info_by_topic(topics[JOINT_STATES])),
             JOINT_STATE_TYPE, False, learner_sensor_qos(), 'publisher'))
         checks.append(rate_check('wheel_encoder rate', encoder_stats.stamps, window_start,
-                                 window_end, config.min_rate))
+                                 window_end, config.min_rate, lockstep))
         checks.append(encoder_check(encoder_stats, config))
         checks.append(endpoint_check(
             'wheel_encoder publishers',

@@ -209,19 +209,27 @@ def trace_read(w0, E, H, acc, p):
 
 
 @njit(cache=True, nogil=True)
-def trace_add(E, H, live, live_idx, acc, p, phi):
-    """Accumulate eligibility phi_t at entry p: E += phi c^-t, H += phi c^-t S_{t-1}.
-
-    Also lists p as live (branch-free, which lets numba inline the call):
-    ``live[p]`` flags it, ``live[-1]`` counts the listed entries.
-    """
-    g = phi * acc[1]
-    E[p] += g
-    H[p] += g * acc[0]
+def mark_live(live, live_idx, p):
+    """List entry p as live (branch-free, so numba inlines it): live[p] = 1, live[-1] counts."""
     n_live = live[-1]
     live_idx[n_live] = p
     live[-1] = n_live + 1 - live[p]
     live[p] = 1
+
+
+@njit(cache=True, nogil=True)
+def trace_accumulate(E, H, acc, p, phi):
+    """Accumulate eligibility phi_t at entry p: E += phi c^-t, H += phi c^-t S_{t-1}."""
+    g = phi * acc[1]
+    E[p] += g
+    H[p] += g * acc[0]
+
+
+@njit(cache=True, nogil=True)
+def trace_add(E, H, live, live_idx, acc, p, phi):
+    """``trace_accumulate`` and ``mark_live`` for entry p."""
+    trace_accumulate(E, H, acc, p, phi)
+    mark_live(live, live_idx, p)
 
 
 @njit(cache=True, nogil=True)
@@ -258,10 +266,59 @@ def trace_fold(w0, E, H, live, live_idx, acc, keep, prune):
 
 
 @njit(cache=True, nogil=True)
-def _new_trace(size):
+def trace_fold_columns(w0, E, H, col_live, col_idx, n, acc, keep, prune):
+    """``trace_fold`` for a rows x n matrix whose live entries are whole listed columns.
+
+    The flat softmax actor touches every row at the active features, so it
+    lists the columns (features) instead of the entries. A column is dropped
+    when its decayed trace is <= prune in every row.
+    """
+    s = acc[0]
+    c_t = 1.0 / acc[1]
+    n_rows = w0.size // n
+    kept = 0
+    for q in range(col_live[-1]):
+        i = col_idx[q]
+        largest = 0.0
+        for j in range(n_rows):
+            p = j * n + i
+            w0[p] += s * E[p] - H[p]
+            H[p] = 0.0
+            E[p] = E[p] * c_t if keep else 0.0
+            largest = max(largest, abs(E[p]))
+        if keep and largest > prune:
+            col_idx[kept] = i
+            kept += 1
+        else:
+            for j in range(n_rows):
+                E[j * n + i] = 0.0
+            col_live[i] = 0
+    col_live[-1] = kept
+    acc[0] = 0.0
+    acc[1] = 1.0
+
+
+@njit(cache=True, nogil=True)
+def new_trace(size):
     """Return empty trace state (E, H, live, live_idx, acc) for ``size`` parameters."""
     return (np.zeros(size), np.zeros(size), np.zeros(size + 1, np.int64),
             np.empty(size + 1, np.int64), np.array([0.0, 1.0]))
+
+
+@njit(cache=True, nogil=True)
+def tree_depth(children):
+    """Return the number of nodes on the longest root-to-leaf path from node 0."""
+    depth = np.zeros(children.shape[0], np.int64)
+    depth[0] = 1
+    deepest = 1
+    # Children are numbered after their parents (breadth-first), so one pass works.
+    for j in range(children.shape[0]):
+        for y in range(2):
+            c = children[j, y]
+            if c >= 0:
+                depth[c] = depth[j] + 1
+                deepest = max(deepest, depth[c])
+    return deepest
 
 
 @njit(cache=True, nogil=True)
@@ -294,7 +351,8 @@ def run_actor_critic(tree, m, children, seed, n_trials, gamma, alpha_v, alpha_pi
     ``children`` from node 0 (``TreeStructure.children``: children[j, y] >= 0 is
     a node, < 0 the action -1 - children[j, y]): at node j,
     f_j = sigmoid(theta_j . x), branch y_j = 1 when u < f_j, eligibility
-    (y_j - f_j) x on the path only (eq. 9).
+    (y_j - f_j) x on the path only (eq. 9). Like ``BinaryTreePolicy.sample``,
+    a decision takes as many uniforms as the tree is deep, whatever the path.
     Otherwise ``theta`` is m x n flattened, pi = softmax(theta . x) (eq. 10),
     a = number of k with cumsum(pi)_k <= u (capped at m - 1; as
     ``SoftmaxPolicy.sample``), eligibility (1[j = a] - pi_j) x for every row j.
@@ -311,18 +369,24 @@ def run_actor_critic(tree, m, children, seed, n_trials, gamma, alpha_v, alpha_pi
     val = np.empty(n_act)
     idx2 = np.empty(n_act, np.int64)
     val2 = np.empty(n_act)
-    Ev, Hv, livev, lidxv, accv = _new_trace(w.size)
-    Ep, Hp, livep, lidxp, accp = _new_trace(theta.size)
+    Ev, Hv, livev, lidxv, accv = new_trace(w.size)
+    Ep, Hp, livep, lidxp, accp = new_trace(theta.size)
+    # The flat actor lists live columns (features) instead of entries.
+    col_live = np.zeros(n + 1, np.int64)
+    col_idx = np.empty(n + 1, np.int64)
     inv_cv = 1.0 / (gamma * lambda_v)
     inv_cp = 1.0 / (gamma * lambda_pi)
-    depth_max = 64
-    path = np.empty(depth_max, np.int64)
-    coef = np.empty(depth_max)
+    depth = tree_depth(children) if tree else 1
+    path = np.empty(depth, np.int64)
+    coef = np.empty(depth)
     pi = np.empty(m)
     total = 0
     for trial in range(n_trials):
         trace_fold(w, Ev, Hv, livev, lidxv, accv, False, prune)
-        trace_fold(theta, Ep, Hp, livep, lidxp, accp, False, prune)
+        if tree:
+            trace_fold(theta, Ep, Hp, livep, lidxp, accp, False, prune)
+        else:
+            trace_fold_columns(theta, Ep, Hp, col_live, col_idx, n, accp, False, prune)
         x, y = env_reset(rng, u_env, pos)
         tile_active(x, y, grids, offsets, values, idx, val)
         cost = 0.0
@@ -347,6 +411,11 @@ def run_actor_critic(tree, m, children, seed, n_trials, gamma, alpha_v, alpha_pi
                         a = -1 - nxt
                         break
                     j = nxt
+                for _ in range(n_path, depth):  # the uniforms a shorter path leaves unused
+                    if replay:
+                        stream_next(u_agent, pos, 0)
+                    else:
+                        next_uniform(rng)
             else:
                 zmax = -np.inf
                 for k in range(m):
@@ -396,23 +465,216 @@ def run_actor_critic(tree, m, children, seed, n_trials, gamma, alpha_v, alpha_pi
                         trace_add(Ep, Hp, livep, lidxp, accp, base + idx[i],
                                   coef[q] * val[i])
             else:
+                for i in range(n_act):
+                    mark_live(col_live, col_idx, idx[i])
                 for k in range(m):
                     g = (1.0 if k == a else 0.0) - pi[k]
                     for i in range(n_act):
-                        trace_add(Ep, Hp, livep, lidxp, accp, k * n + idx[i],
-                                  g * val[i])
+                        trace_accumulate(Ep, Hp, accp, k * n + idx[i], g * val[i])
             trace_advance(accp, alpha_pi * delta, inv_cp)
             if terminated or truncated:
                 break
             if accv[1] > FOLD_SCALE:
                 trace_fold(w, Ev, Hv, livev, lidxv, accv, True, prune)
             if accp[1] > FOLD_SCALE:
-                trace_fold(theta, Ep, Hp, livep, lidxp, accp, True, prune)
+                if tree:
+                    trace_fold(theta, Ep, Hp, livep, lidxp, accp, True, prune)
+                else:
+                    trace_fold_columns(theta, Ep, Hp, col_live, col_idx, n, accp, True, prune)
             x, y = x2, y2
             idx, idx2 = idx2, idx
             val, val2 = val2, val
         costs[trial] = cost
         total += t
     trace_fold(w, Ev, Hv, livev, lidxv, accv, False, prune)
-    trace_fold(theta, Ep, Hp, livep, lidxp, accp, False, prune)
+    if tree:
+        trace_fold(theta, Ep, Hp, livep, lidxp, accp, False, prune)
+    else:
+        trace_fold_columns(theta, Ep, Hp, col_live, col_idx, n, accp, False, prune)
+    return total
+
+
+@njit(cache=True, nogil=True)
+def epsilon_greedy(q, epsilon, rng, u_agent, pos, replay):
+    """Epsilon-greedy on q (as ``q_learning.epsilon_greedy``), one uniform per decision.
+
+    u < epsilon: a uniform action int(u' * m) (a second uniform u'); otherwise
+    argmax q, ties broken by int(u' * number of ties) only when there are ties.
+    """
+    m = q.size
+    u = stream_next(u_agent, pos, 0) if replay else next_uniform(rng)
+    if u < epsilon:
+        u = stream_next(u_agent, pos, 0) if replay else next_uniform(rng)
+        return int(u * m)
+    best = q[0]
+    n_best = 1
+    for k in range(1, m):
+        if q[k] > best:
+            best = q[k]
+            n_best = 1
+        elif q[k] == best:
+            n_best += 1
+    if n_best == 1:
+        for k in range(m):
+            if q[k] == best:
+                return k
+    u = stream_next(u_agent, pos, 0) if replay else next_uniform(rng)
+    pick = int(u * n_best)
+    for k in range(m):
+        if q[k] == best:
+            if pick == 0:
+                return k
+            pick -= 1
+    return m - 1
+
+
+@njit(cache=True, nogil=True)
+def run_q_learning(m, seed, n_trials, gamma, alpha, epsilon, max_steps, grids, offsets,
+                   values, w, costs, u_agent, u_env, z_env):
+    """One run of epsilon-greedy Q-learning (sec. 3.5) with Q(s, a) = w_a . x.
+
+    delta = r + gamma max_a Q(s', a) - Q(s, a_t) (max term 0 if terminal);
+    w_{a_t i} += alpha delta x_i. No traces, so no deferral: ``w`` (m x n
+    flattened) is updated in place. After the update only row a_t of Q(s', .)
+    changes, so only that entry is recomputed for the next choice.
+    """
+    rng = np.array([seed], np.uint64)
+    replay = u_agent.size > 0
+    pos = np.zeros(3, np.int64)
+    n = w.size // m
+    dx, dy = directions(m)
+    n_act = grids.size
+    idx = np.empty(n_act, np.int64)
+    val = np.empty(n_act)
+    idx2 = np.empty(n_act, np.int64)
+    val2 = np.empty(n_act)
+    q = np.empty(m)
+    total = 0
+    for trial in range(n_trials):
+        x, y = env_reset(rng, u_env, pos)
+        tile_active(x, y, grids, offsets, values, idx, val)
+        for k in range(m):
+            z = 0.0
+            for i in range(n_act):
+                z += w[k * n + idx[i]] * val[i]
+            q[k] = z
+        cost = 0.0
+        t = 0
+        while True:
+            a = epsilon_greedy(q, epsilon, rng, u_agent, pos, replay)
+            q_sa = q[a]
+            if replay:
+                z_x = stream_next(z_env, pos, 2)
+                z_y = stream_next(z_env, pos, 2)
+            else:
+                z_x, z_y = next_normal_pair(rng)
+            x2, y2, r, terminated = env_step(x, y, dx[a], dy[a], NOISE_SD * z_x,
+                                             NOISE_SD * z_y)
+            t += 1
+            cost -= r
+            truncated = (not terminated) and t >= max_steps
+            tile_active(x2, y2, grids, offsets, values, idx2, val2)
+            q_next = 0.0
+            for k in range(m):
+                z = 0.0
+                for i in range(n_act):
+                    z += w[k * n + idx2[i]] * val2[i]
+                q[k] = z
+                if k == 0 or z > q_next:
+                    q_next = z
+            if terminated:
+                q_next = 0.0
+            delta = r + gamma * q_next - q_sa
+            for i in range(n_act):
+                w[a * n + idx[i]] += alpha * delta * val[i]
+            if terminated or truncated:
+                break
+            z = 0.0
+            for i in range(n_act):
+                z += w[a * n + idx2[i]] * val2[i]
+            q[a] = z
+            x, y = x2, y2
+            idx, idx2 = idx2, idx
+            val, val2 = val2, val
+        costs[trial] = cost
+        total += t
+    return total
+
+
+@njit(cache=True, nogil=True)
+def run_sarsa(m, seed, n_trials, gamma, alpha, epsilon, lambda_, max_steps, prune, grids,
+              offsets, values, w, costs, u_agent, u_env, z_env):
+    """One run of epsilon-greedy SARSA(lambda) (sec. 3.5) with deferred traces.
+
+    a_{t+1} is chosen from Q_{w_t}(s_{t+1}, .) before the update (none if s_{t+1}
+    is terminal); delta = r + gamma Q_{w_t}(s_{t+1}, a_{t+1}) - Q_{w_t}(s_t, a_t);
+    e_{a_t} += x_t; w += alpha delta e; e *= gamma lambda, the trace deferred as
+    in the module docstring (phi_t = x_t on row a_t).
+    """
+    rng = np.array([seed], np.uint64)
+    replay = u_agent.size > 0
+    pos = np.zeros(3, np.int64)
+    n = w.size // m
+    dx, dy = directions(m)
+    n_act = grids.size
+    idx = np.empty(n_act, np.int64)
+    val = np.empty(n_act)
+    idx2 = np.empty(n_act, np.int64)
+    val2 = np.empty(n_act)
+    q = np.empty(m)
+    E, H, live, live_idx, acc = new_trace(w.size)
+    inv_c = 1.0 / (gamma * lambda_)
+    total = 0
+    for trial in range(n_trials):
+        trace_fold(w, E, H, live, live_idx, acc, False, prune)
+        x, y = env_reset(rng, u_env, pos)
+        tile_active(x, y, grids, offsets, values, idx, val)
+        for k in range(m):
+            z = 0.0
+            for i in range(n_act):
+                z += trace_read(w, E, H, acc, k * n + idx[i]) * val[i]
+            q[k] = z
+        a = epsilon_greedy(q, epsilon, rng, u_agent, pos, replay)
+        cost = 0.0
+        t = 0
+        while True:
+            q_sa = 0.0
+            for i in range(n_act):
+                q_sa += trace_read(w, E, H, acc, a * n + idx[i]) * val[i]
+            if replay:
+                z_x = stream_next(z_env, pos, 2)
+                z_y = stream_next(z_env, pos, 2)
+            else:
+                z_x, z_y = next_normal_pair(rng)
+            x2, y2, r, terminated = env_step(x, y, dx[a], dy[a], NOISE_SD * z_x,
+                                             NOISE_SD * z_y)
+            t += 1
+            cost -= r
+            truncated = (not terminated) and t >= max_steps
+            tile_active(x2, y2, grids, offsets, values, idx2, val2)
+            q_next = 0.0
+            a2 = 0
+            if not terminated:
+                for k in range(m):
+                    z = 0.0
+                    for i in range(n_act):
+                        z += trace_read(w, E, H, acc, k * n + idx2[i]) * val2[i]
+                    q[k] = z
+                a2 = epsilon_greedy(q, epsilon, rng, u_agent, pos, replay)
+                q_next = q[a2]
+            delta = r + gamma * q_next - q_sa
+            for i in range(n_act):
+                trace_add(E, H, live, live_idx, acc, a * n + idx[i], val[i])
+            trace_advance(acc, alpha * delta, inv_c)
+            if terminated or truncated:
+                break
+            if acc[1] > FOLD_SCALE:
+                trace_fold(w, E, H, live, live_idx, acc, True, prune)
+            x, y = x2, y2
+            a = a2
+            idx, idx2 = idx2, idx
+            val, val2 = val2, val
+        costs[trial] = cost
+        total += t
+    trace_fold(w, E, H, live, live_idx, acc, False, prune)
     return total

@@ -1,0 +1,96 @@
+"""Figures of the simulated robots for the README (PyBullet's CPU renderer, DIRECT mode).
+
+``python -m btac_ros.robots.figures docs/figures`` writes ``robot_models.png`` (Robot A and
+Robot B in the poses of their hand-written gaits) and ``robot_servo_lag.png`` (commanded vs
+measured joint angles during the gaits: the servo lag behind the hidden state).
+"""
+import pathlib
+import sys
+
+import numpy as np
+
+from btac_ros.robots.crawler import CrawlerSim, pb
+from btac_ros.robots.gaits import gait
+
+
+def snapshot(sim, *, width=320, height=240, yaw=35.0, pitch=-25.0, distance=0.35):
+    """Return an RGB image, uint8[height, width, 3], of ``sim``'s robot seen from the left."""
+    pos, _ = sim.base_pose()
+    view = pb.computeViewMatrixFromYawPitchRoll(
+        cameraTargetPosition=[pos[0] + 0.04, pos[1], 0.02], distance=distance, yaw=yaw,
+        pitch=pitch, roll=0.0, upAxisIndex=2)
+    proj = pb.computeProjectionMatrixFOV(fov=50.0, aspect=width / height, nearVal=0.01,
+                                         farVal=2.0)
+    _, _, rgba, _, _ = pb.getCameraImage(width, height, view, proj,
+                                         renderer=pb.ER_TINY_RENDERER,
+                                         physicsClientId=sim._cid)
+    return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3]
+
+
+def gait_strip(robot, width=320, height=240):
+    """Return one image per pose of ``robot``'s gait (the first four), each after one step."""
+    images = []
+    with CrawlerSim(robot) as sim:
+        cycle = gait(robot)
+        sim.reset(start_index=cycle[-1])
+        for index in cycle[:4]:
+            sim.step_period(sim.position_angles[(0, 1), index])
+            images.append((index, snapshot(sim, width=width, height=height)))
+    return images
+
+
+def servo_trace(robot, steps=12, every=4):
+    """Run ``robot``'s gait; return (t s, commanded rad [n, 2], measured rad [n, 2])."""
+    t, commanded, measured = [], [], []
+    with CrawlerSim(robot) as sim:
+        cycle = gait(robot)
+        sim.reset(start_index=cycle[-1])
+        for k in range(steps):
+            target = sim.position_angles[(0, 1), cycle[k % len(cycle)]]
+            sim.set_targets(target)
+            for _ in range(sim.substeps_per_period // every):
+                sim.advance(every)
+                t.append(sim.sim_time)
+                commanded.append(target)
+                measured.append(sim.joint_positions())
+    return np.array(t), np.array(commanded), np.array(measured)
+
+
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else argv
+    folder = pathlib.Path(argv[0] if argv else 'docs/figures')
+    folder.mkdir(parents=True, exist_ok=True)
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(2, 4, figsize=(12, 4.8))
+    for row, robot in zip(axes, ('a', 'b')):
+        for ax, (index, image) in zip(row, gait_strip(robot)):
+            ax.imshow(image)
+            ax.set_title(f'Robot {robot.upper()}: targets {index}', fontsize=9)
+            ax.axis('off')
+    fig.tight_layout()
+    fig.savefig(folder / 'robot_models.png', dpi=100)
+    plt.close(fig)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.4))
+    names = {'a': ('shoulder (joint1)', 'elbow (joint2)'), 'b': ('bend (joint1)',
+                                                               'twist (joint2)')}
+    for ax, robot in zip(axes, ('a', 'b')):
+        t, commanded, measured = servo_trace(robot)
+        for j, colour in enumerate(('tab:blue', 'tab:orange')):
+            ax.step(t, commanded[:, j], where='pre', color=colour, ls='--', lw=1,
+                    label=f'{names[robot][j]} commanded')
+            ax.plot(t, measured[:, j], color=colour, label=f'{names[robot][j]} measured')
+        ax.set_title(f'Robot {robot.upper()}: hand-written gait, servo lag')
+        ax.set_xlabel('time (s)')
+        ax.set_ylabel('joint angle (rad)')
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc='lower right')
+    fig.tight_layout()
+    fig.savefig(folder / 'robot_servo_lag.png', dpi=100)
+    plt.close(fig)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

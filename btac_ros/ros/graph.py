@@ -1,0 +1,250 @@
+"""``btac graph``: the simulator node and the learner node as two processes, one ROS 2 graph.
+
+Each run gets a fresh ``ROS_DOMAIN_ID`` (1-90), ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``
+and ``ROS_LOG_DIR`` inside the run folder; the children inherit the rest of the
+environment. Progress is the learner's step log. When the learner has done ``--steps``
+steps it saves its checkpoint and exits; the simulator is then stopped with SIGINT (then
+SIGTERM, then SIGKILL if it hangs).
+
+Run folder (``--out``): ``steps.csv`` (step,reward,distance_cm), ``learning_curve.png``,
+``checkpoint.npz``, ``summary.json``, ``learner.log``, ``simulator.log``, ``ros_log/``.
+Earlier results in the folder are replaced: each run starts from scratch.
+"""
+import json
+import os
+import pathlib
+import random
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+RUN_FILES = ('steps.csv', 'checkpoint.npz', 'summary.json', 'learning_curve.png')
+STOP_WAIT = (5.0, 3.0)  # s to wait after SIGINT, then after SIGTERM, before SIGKILL
+
+
+def add_arguments(parser):
+    parser.add_argument('--robot', default='a', help="simulated robot 'a' or 'b' (a)")
+    parser.add_argument('--steps', type=int, default=3000, help='learning steps (3000)')
+    parser.add_argument('--seed', type=int, default=0, help='seed of simulator and learner (0)')
+    parser.add_argument('--out', default='runs/graph', help='run folder (runs/graph)')
+    parser.add_argument('--realtime', action='store_true',
+                        help='physics at wall-clock rate, learner on a 0.2 s timer '
+                             '(default: lockstep, as fast as the machine allows)')
+    parser.add_argument('--algorithm', default='btac', help="'btac' or 'flat' (btac)")
+    parser.add_argument('--timeout', type=float, default=None,
+                        help='give up after this many s (default: generous for --steps)')
+    parser.add_argument('--no-progress', action='store_true', help='no progress bar')
+
+
+def _error(msg):
+    sys.stderr.write(f'btac graph: error: {msg}\n')
+    return 2
+
+
+def seeds(seed):
+    """Return (simulator seed, learner seed), both spawned from ``seed``."""
+    sim_ss, learner_ss = np.random.SeedSequence(seed).spawn(2)
+    return int(sim_ss.generate_state(1)[0]), int(learner_ss.generate_state(1)[0])
+
+
+def ros_env(out, domain_id=None):
+    """Return the children's environment: os.environ plus loopback, domain and log folder."""
+    env = dict(os.environ)
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    env['ROS_DOMAIN_ID'] = str(domain_id or random.SystemRandom().randint(1, 90))
+    env['ROS_LOG_DIR'] = str(pathlib.Path(out) / 'ros_log')
+    env.setdefault('PYTHONUNBUFFERED', '1')
+    return env
+
+
+def node_commands(robot, steps, seed, out, realtime=False, algorithm='btac', extra=()):
+    """Return (simulator argv, learner argv) of one run."""
+    from btac_ros.robots.crawler import default_servo
+    out = pathlib.Path(out)
+    servo = default_servo(robot)
+    sim_seed, learner_seed = seeds(seed)
+    mode = 'realtime' if realtime else 'lockstep'
+    sim_time = 'false' if realtime else 'true'
+
+    def params(**kw):
+        args = []
+        for k, v in kw.items():
+            args += ['-p', f'{k}:={v}']
+        return args
+
+    sim = [sys.executable, '-m', 'btac_ros.ros.simulator_node', '--ros-args',
+           *params(robot=robot, mode=mode, seed=sim_seed, use_sim_time=sim_time)]
+    learner = [sys.executable, '-m', 'btac_ros.ros.learner_node', '--ros-args',
+               *params(mode=mode, seed=learner_seed, algorithm=algorithm, max_steps=steps,
+                       joint_low=list(servo.low), joint_high=list(servo.high),
+                       positions=servo.positions, use_sim_time=sim_time,
+                       checkpoint_path=out / 'checkpoint.npz', steps_csv=out / 'steps.csv',
+                       summary_path=out / 'summary.json'),
+               *extra]
+    return sim, learner
+
+
+def start(argv, env, log_path):
+    """Start a node in its own process group, output to ``log_path``."""
+    log = open(log_path, 'w')
+    try:
+        return subprocess.Popen(argv, env=env, stdout=log, stderr=subprocess.STDOUT,
+                                stdin=subprocess.DEVNULL, start_new_session=True)
+    finally:
+        log.close()
+
+
+def stop(proc, waits=STOP_WAIT):
+    """Stop ``proc``'s process group: SIGINT, then SIGTERM, then SIGKILL; return its code."""
+    for sig, wait in ((signal.SIGINT, waits[0]), (signal.SIGTERM, waits[1]),
+                      (signal.SIGKILL, None)):
+        if proc.poll() is not None:
+            break
+        try:
+            os.killpg(proc.pid, sig)
+        except ProcessLookupError:
+            break
+        try:
+            proc.wait(timeout=wait)
+        except subprocess.TimeoutExpired:
+            continue
+    return proc.wait()
+
+
+class StepCounter:
+    """Count the rows of a growing CSV file without re-reading it."""
+
+    def __init__(self, path):
+        self.path = pathlib.Path(path)
+        self.offset = 0
+        self.rows = -1  # the header line
+
+    def poll(self):
+        """Return the number of data rows written so far."""
+        try:
+            with open(self.path, 'rb') as f:
+                f.seek(self.offset)
+                chunk = f.read()
+        except FileNotFoundError:
+            return 0
+        self.offset += len(chunk)
+        self.rows += chunk.count(b'\n')
+        return max(self.rows, 0)
+
+
+def read_steps(path):
+    """Return (step, reward, distance_cm) arrays of a steps.csv."""
+    data = np.loadtxt(path, delimiter=',', skiprows=1, ndmin=2)
+    if data.size == 0:
+        return np.zeros(0, int), np.zeros(0), np.zeros(0)
+    return data[:, 0].astype(int), data[:, 1], data[:, 2]
+
+
+def plot_curve(path, step, distance_cm, title):
+    """Write the learning curve (distance against step, as the paper's Fig. 14)."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.plot(step, distance_cm, lw=1.5)
+    ax.set_xlabel('step')
+    ax.set_ylabel('distance (cm)')
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def run_graph(robot, steps, seed, out, realtime=False, algorithm='btac', timeout=None,
+              progress=True, domain_id=None, extra=()):
+    """Run one graph; return (learner exit code, wall s). Children are always stopped."""
+    out = pathlib.Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    for name in RUN_FILES:
+        (out / name).unlink(missing_ok=True)
+    env = ros_env(out, domain_id)
+    sim_argv, learner_argv = node_commands(robot, steps, seed, out, realtime, algorithm, extra)
+    if timeout is None:
+        timeout = 60.0 + steps * (0.6 if realtime else 0.05)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+        bar = tqdm(total=steps, unit='step', file=sys.stderr, desc=f'robot {robot}')
+    t0 = time.monotonic()
+    sim = start(sim_argv, env, out / 'simulator.log')
+    learner = None
+    try:
+        learner = start(learner_argv, env, out / 'learner.log')
+        counter = StepCounter(out / 'steps.csv')
+        while learner.poll() is None:
+            if sim.poll() is not None:
+                raise RuntimeError(f'the simulator exited with code {sim.returncode} '
+                                   f'(see {out / "simulator.log"})')
+            if time.monotonic() - t0 > timeout:
+                raise TimeoutError(f'no end after {timeout:.0f} s (see {out / "learner.log"})')
+            if bar is not None:
+                bar.update(counter.poll() - bar.n)
+            time.sleep(0.2)
+        if bar is not None:
+            bar.update(counter.poll() - bar.n)
+    finally:
+        if learner is not None:
+            stop(learner)
+        stop(sim)
+        if bar is not None:
+            bar.close()
+    return learner.returncode, time.monotonic() - t0
+
+
+def summarize(out, robot, algorithm, wall_s):
+    """Return the printed summary of a finished run in ``out``."""
+    out = pathlib.Path(out)
+    step, reward, distance = read_steps(out / 'steps.csv')
+    info = json.loads((out / 'summary.json').read_text())
+    lat = info['latency_ms']
+    n = len(step)
+    last = min(1000, n)
+    lines = [
+        f'btac graph: robot {robot}, {algorithm}, {n} steps in {wall_s:.1f} s '
+        f'({n / max(wall_s, 1e-9):.0f} steps/s including start-up)',
+        f'  distance: {distance[-1] if n else 0.0:.1f} cm in total, '
+        f'{distance[-1] - (distance[-last - 1] if n > last else 0.0) if n else 0.0:.1f} cm '
+        f'over the last {last} steps; mean reward {reward.mean() if n else 0.0:.2f} pulses/step',
+        f'  learner observation-to-command latency: p50 {lat.get("p50", float("nan")):.2f} ms, '
+        f'p99 {lat.get("p99", float("nan")):.2f} ms',
+    ]
+    bad = {k: v for k, v in info['counters'].items() if v}
+    lines.append(f'  counters: {bad if bad else "none"}')
+    lines.append(f'  files: {out / "steps.csv"}, {out / "learning_curve.png"}, '
+                 f'{out / "checkpoint.npz"}')
+    return '\n'.join(lines)
+
+
+def run(args):
+    if args.robot not in ('a', 'b'):
+        return _error(f"--robot must be 'a' or 'b', got {args.robot!r}")
+    if args.steps < 1:
+        return _error(f'--steps must be >= 1, got {args.steps}')
+    if args.seed < 0:
+        return _error(f'--seed must be >= 0, got {args.seed}')
+    if args.algorithm not in ('btac', 'flat'):
+        return _error(f"--algorithm must be 'btac' or 'flat', got {args.algorithm!r}")
+    if args.timeout is not None and not args.timeout > 0:
+        return _error(f'--timeout must be > 0, got {args.timeout}')
+    try:
+        code, wall = run_graph(args.robot, args.steps, args.seed, args.out, args.realtime,
+                               args.algorithm, args.timeout, not args.no_progress)
+    except (RuntimeError, TimeoutError) as exc:
+        return _error(str(exc))
+    out = pathlib.Path(args.out)
+    if code != 0 or not (out / 'summary.json').exists():
+        return _error(f'the learner exited with code {code} (see {out / "learner.log"})')
+    step, _, distance = read_steps(out / 'steps.csv')
+    plot_curve(out / 'learning_curve.png', step, distance,
+               f'robot {args.robot}, {args.algorithm}, seed {args.seed} (ROS 2 graph)')
+    print(summarize(out, args.robot, args.algorithm, wall))
+    return 0

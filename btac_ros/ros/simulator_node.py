@@ -1,0 +1,177 @@
+"""Simulator node: a PyBullet crawler (Robot A or B) behind the robot's topic contract.
+
+Publishes ``joint_states`` (sensor_msgs/JointState, rad), ``wheel_encoder`` (std_msgs/Int32,
+cumulative pulses wrapped to ``encoder_bits``), ``/clock`` (lockstep) and ``/diagnostics``;
+subscribes ``forward_position_controller/commands`` (std_msgs/Float64MultiArray, target
+angles in the order joint1, joint2). Service ``~/reset`` (std_srvs/Trigger).
+
+Lockstep: each accepted command advances exactly one control period of simulated time,
+then joint states (stamped with the simulated time), encoder and /clock are published, in
+that order; commands tagged for an observation that is no longer the latest are ignored
+(:mod:`btac_ros.control.lockstep`). Realtime: physics follows the wall clock and the
+sensors are published at ``publish_rate``; commands set the servo targets at once.
+"""
+import sys
+import time
+
+from btac_ros.control import inputs
+from btac_ros.control.config import SIMULATOR_PARAMS, SimulatorConfig
+from btac_ros.control.encoder import wrap_count
+from btac_ros.control.lockstep import CommandGate, parse_tag
+
+NAME = 'simulator'
+THROTTLE = 5.0
+COUNTERS = (inputs.WRONG_LENGTH, inputs.NON_FINITE, inputs.OUT_OF_LIMITS, 'ignored_commands',
+            'republished', 'resets')
+
+
+class SimulatorNode:
+    """The simulator: a thin ROS shell around btac_ros.robots.crawler.CrawlerSim."""
+
+    def __init__(self, node, cfg):
+        import dataclasses
+        from rclpy.clock import Clock, ClockType
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rosgraph_msgs.msg import Clock as ClockMsg
+        from sensor_msgs.msg import JointState
+        from std_msgs.msg import Float64MultiArray, Int32
+        from std_srvs.srv import Trigger
+        from btac_ros.robots.crawler import CrawlerSim, default_servo
+        from btac_ros.ros.diagnostics import Counters
+        from btac_ros.ros.qos import RELIABLE_QOS
+
+        self.node = node
+        self.cfg = cfg
+        self.log = node.get_logger()
+        self.done = False
+        servo = default_servo(cfg.robot)
+        if cfg.servo_speed > 0:
+            servo = dataclasses.replace(servo, max_speed=cfg.servo_speed)
+        self.sim = CrawlerSim(cfg.robot, control_period=cfg.control_period,
+                              physics_hz=cfg.physics_hz, servo=servo, seed=cfg.seed)
+        self.low, self.high = self.sim.joint_limits
+        self.counters = Counters(COUNTERS)
+        self.gate = CommandGate()
+        self.steps = 0
+        self._js = JointState()
+        self._js.name = list(self.sim.joint_names)
+        self._enc = Int32()
+        self._clock = ClockMsg()
+        self.pub_js = node.create_publisher(JointState, 'joint_states', RELIABLE_QOS)
+        self.pub_enc = node.create_publisher(Int32, 'wheel_encoder', RELIABLE_QOS)
+        self.pub_diag = node.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        node.create_subscription(Float64MultiArray, 'forward_position_controller/commands',
+                                 self._on_command, RELIABLE_QOS)
+        node.create_service(Trigger, '~/reset', self._srv_reset)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        node.create_timer(1.0, self._publish_diagnostics, clock=steady)
+        if cfg.mode == 'lockstep':
+            self.pub_clock = node.create_publisher(ClockMsg, '/clock', RELIABLE_QOS)
+            node.create_timer(cfg.idle_republish / 2, self._on_idle, clock=steady)
+            self._last_pub = 0.0
+            self._publish()
+        else:
+            self._wall0 = time.monotonic()
+            self._substeps_done = 0
+            node.create_timer(1.0 / cfg.publish_rate, self._on_realtime, clock=steady)
+        self.log.info(f'robot {cfg.robot}, {cfg.mode}, control period {cfg.control_period} s')
+
+    # -- publishing ----------------------------------------------------------------------
+    def _stamp(self):
+        ns = round(self.sim.sim_time * 1e9)
+        return ns, divmod(ns, 1_000_000_000)
+
+    def _publish(self):
+        """Publish joint states, encoder and (lockstep) /clock of the current state."""
+        if self.cfg.mode == 'lockstep':
+            ns, (sec, nanosec) = self._stamp()
+            self._js.header.stamp.sec, self._js.header.stamp.nanosec = sec, nanosec
+        else:
+            ns = None
+            self._js.header.stamp = self.node.get_clock().now().to_msg()
+        self._js.position = self.sim.joint_positions().tolist()
+        self._enc.data = wrap_count(self.sim.encoder_count(), self.cfg.encoder_bits)
+        self.pub_js.publish(self._js)
+        self.pub_enc.publish(self._enc)
+        if self.cfg.mode == 'lockstep':
+            self._clock.clock.sec, self._clock.clock.nanosec = sec, nanosec
+            self.pub_clock.publish(self._clock)
+            self.gate.published(ns)
+            self._last_pub = time.monotonic()
+
+    def _on_idle(self):
+        if time.monotonic() - self._last_pub >= self.cfg.idle_republish:
+            # Nobody answered: publish the latest observation again (late or lost learner).
+            self.counters.add('republished')
+            self._publish()
+
+    def _on_realtime(self):
+        due = int((time.monotonic() - self._wall0) * self.cfg.physics_hz)
+        n = due - self._substeps_done
+        if n > 0:
+            # Catch up at most one second of physics if the machine stalled.
+            self.sim.advance(min(n, int(self.cfg.physics_hz)))
+            self._substeps_done = due
+        self._publish()
+
+    # -- commands ------------------------------------------------------------------------
+    def _on_command(self, msg):
+        angles, problem = inputs.command_angles(msg.data, self.low, self.high)
+        if problem is not None:
+            self.counters.add(problem)
+            self.log.warning(f'command skipped: {problem} ({len(msg.data)} values)',
+                             throttle_duration_sec=THROTTLE)
+            return
+        if self.cfg.mode == 'realtime':
+            self.sim.set_targets(angles)
+            return
+        tag = parse_tag(msg.layout.dim[0].label) if msg.layout.dim else None
+        if self.gate.decide(tag) == CommandGate.IGNORE:
+            # A re-sent or duplicated command: never advance twice; show the latest state.
+            self.counters.add('ignored_commands')
+            self._publish()
+            return
+        self.sim.step_period(angles)
+        self.steps += 1
+        self._publish()
+
+    def _srv_reset(self, request, response):
+        self.sim.reset()
+        self.counters.add('resets')
+        if self.cfg.mode == 'realtime':
+            self._wall0 = time.monotonic()
+            self._substeps_done = 0
+        self._publish()
+        response.success = True
+        response.message = 'reset: simulated time and encoder at zero'
+        return response
+
+    def _publish_diagnostics(self):
+        from btac_ros.ros.diagnostics import diagnostic_array
+        level = 'WARN' if self.counters.take_new() else 'OK'
+        message = 'bad commands in the last period (see counters)' if level == 'WARN' \
+            else 'running'
+        values = {'robot': self.cfg.robot, 'mode': self.cfg.mode, 'steps': self.steps,
+                  'sim_time': f'{self.sim.sim_time:.3f}', **self.counters}
+        self.pub_diag.publish(diagnostic_array(
+            self.node.get_clock().now().to_msg(),
+            f'{NAME}: {self.node.get_fully_qualified_name()}', level, message, values))
+
+    def close(self):
+        """Disconnect the physics client."""
+        self.sim.close()
+
+
+def make(node, cfg):
+    """PyBullet crawler simulator node (btac_ros)."""
+    return SimulatorNode(node, cfg)
+
+
+def main(argv=None):
+    from btac_ros.ros.runner import run_node
+    argv = sys.argv if argv is None else argv
+    return run_node(argv, NAME, SIMULATOR_PARAMS, SimulatorConfig, make, 'simulator')
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,21 @@
+# Simulator node defaults; `simulator --help` lists the same.
+simulator:
+  ros__parameters:
+    # robot model: 'a' (two-link arm) or 'b' (bend + twist body)
+    robot: a
+    # 'lockstep': one control period per command; 'realtime': wall-clock physics
+    mode: lockstep
+    # simulated s per command in lockstep
+    control_period: 0.2
+    # physics rate in Hz
+    physics_hz: 240.0
+    # servo speed limit in rad/s (0 = the robot's default)
+    servo_speed: 0.0
+    # seed of the start pose
+    seed: 0
+    # realtime: joint_states and encoder rate in Hz
+    publish_rate: 50.0
+    # emulated counter width of wheel_encoder: 16 or 32
+    encoder_bits: 32
+    # lockstep: wall-clock s between re-publications of the last observation when idle
+    idle_republish: 0.5

@@ -1,0 +1,83 @@
+"""The two-process graph: learning end to end, same-seed determinism, STALE and recovery."""
+import json
+import signal
+
+import numpy as np
+import pytest
+
+from btac_ros.cli import main as btac
+from btac_ros.control.checkpoint import load_checkpoint
+from btac_ros.control.config import LearnerConfig
+from btac_ros.control.controller import LearningController
+from btac_ros.robots.crawler import default_servo
+from btac_ros.ros import graph
+from ros_helpers import child_env, Children, fresh_domain, InProcess, node_argv, wait_for
+
+pytestmark = pytest.mark.timeout(120)
+STEPS = 250
+
+
+def run(out):
+    code, _ = graph.run_graph('a', STEPS, 7, out, progress=False, domain_id=fresh_domain())
+    assert code == 0, (out / 'learner.log').read_text()
+    return graph.read_steps(out / 'steps.csv'), json.loads((out / 'summary.json').read_text())
+
+
+def test_end_to_end_learns_within_limits_and_is_deterministic(tmp_path):
+    (step, reward, distance), info = run(tmp_path / 'one')
+    np.testing.assert_array_equal(step, np.arange(1, STEPS + 1))
+    servo = default_servo('a')
+    assert np.all(np.array(info['command_min']) >= np.array(servo.low))
+    assert np.all(np.array(info['command_max']) <= np.array(servo.high))
+    assert info['parameters_finite'] and info['steps'] == STEPS
+    cfg = LearnerConfig(joint_low=servo.low, joint_high=servo.high)
+    ckpt = load_checkpoint(tmp_path / 'one' / 'checkpoint.npz', config_hash=cfg.learner_hash(),
+                           shapes=LearningController(cfg).param_shapes())
+    assert ckpt['step'] == STEPS
+    assert np.any(ckpt['params']['theta'] != 0) and np.any(ckpt['params']['w'] != 0)
+    assert distance[-1] == pytest.approx(info['distance_m'] * 100, abs=1e-3)
+    # The same seed again: the identical reward sequence.
+    (_, reward2, _), _ = run(tmp_path / 'two')
+    np.testing.assert_array_equal(reward, reward2)
+
+
+def test_cli_rejects_bad_options(capsys):
+    assert btac(['graph', '--steps', '0']) == 2
+    assert capsys.readouterr().err == 'btac graph: error: --steps must be >= 1, got 0\n'
+    assert btac(['graph', '--robot', 'c']) == 2
+
+
+def test_simulator_stop_makes_the_learner_stale_then_it_recovers(tmp_path):
+    from diagnostic_msgs.msg import DiagnosticArray
+    domain = fresh_domain()
+    kids = Children(child_env(domain, tmp_path), tmp_path)
+    g = InProcess(domain)
+    diags = []
+    g.node('watcher').create_subscription(DiagnosticArray, '/diagnostics', diags.append, 10)
+
+    def learner_status():
+        for d in reversed(diags):
+            if d.status[0].name.startswith('learner'):
+                return d.status[0].level, {kv.key: kv.value for kv in d.status[0].values}
+        return None, {}
+    sim_argv = node_argv('simulator_node', use_sim_time='true')
+    try:
+        sim = kids.start('simulator', sim_argv)
+        kids.start('learner', node_argv('learner_node', use_sim_time='true',
+                                        stale_timeout=0.5))
+        wait_for(lambda: int(learner_status()[1].get('step', 0)) > 20, 60, g.spin,
+                 'learning steps')
+        sim.send_signal(signal.SIGINT)
+        sim.wait(timeout=10)
+        wait_for(lambda: learner_status()[0] == b'\x03', 3.0, g.spin, 'STALE')
+        stale_step = int(learner_status()[1]['step'])
+        kids.start('simulator2', sim_argv)
+        wait_for(lambda: int(learner_status()[1].get('step', 0)) > stale_step + 20, 60,
+                 g.spin, 'learning again')
+        level, values = learner_status()
+        assert level in (b'\x00', b'\x01') and values['state'] == 'OK'
+        assert int(values['stale_events']) == 1 and int(values['fresh_transitions']) >= 2
+        assert int(values['time_backwards']) >= 1  # the new simulator starts at t = 0
+    finally:
+        kids.close()
+        g.close()

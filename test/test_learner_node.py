@@ -1,0 +1,146 @@
+"""Learner node: --help without ROS, one-line parameter errors, services, kill -9 and resume."""
+import os
+import signal
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from btac_ros.control.checkpoint import load_checkpoint
+from btac_ros.control.config import LearnerConfig
+from btac_ros.control.controller import LearningController
+from ros_helpers import (child_env, Children, fresh_domain, InProcess, node_argv, wait_for)
+
+pytestmark = pytest.mark.timeout(90)
+
+
+def test_help_prints_parameters_without_ros():
+    code = ('import sys; from btac_ros.ros import learner_node, simulator_node; '
+            "learner_node.main(['learner', '--help']); "
+            "simulator_node.main(['simulator', '-h']); print('rclpy' in sys.modules)")
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                         timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert 'alpha_pi' in out.stdout and 'checkpoint_interval' in out.stdout
+    assert 'physics_hz' in out.stdout and 'publish_rate' in out.stdout
+    assert out.stdout.strip().endswith('False')  # rclpy never imported
+
+
+@pytest.mark.parametrize('params, words', [
+    ({'alpha_v': -1.0}, "learner: invalid parameter 'alpha_v': must be a finite number > 0"),
+    ({'joints': "['joint1']"}, "learner: invalid parameter 'joints'"),
+])
+def test_bad_parameter_exits_with_one_line(tmp_path, params, words):
+    env = child_env(fresh_domain(), tmp_path)
+    out = subprocess.run(node_argv('learner_node', **params), env=env, capture_output=True,
+                         text=True, timeout=60)
+    assert out.returncode == 2
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(words), out.stderr
+
+
+@pytest.fixture
+def inproc(tmp_path):
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64, Float64MultiArray, Int32
+    from std_srvs.srv import SetBool, Trigger
+    from btac_ros.ros.learner_node import LearnerNode
+    from btac_ros.ros.qos import RELIABLE_QOS
+    g = InProcess(fresh_domain())
+    try:
+        g.cfg = LearnerConfig(checkpoint_path=str(tmp_path / 'c.npz'), checkpoint_interval=0,
+                              stale_timeout=30.0, resend_timeout=30.0)
+        g.learner = LearnerNode(g.node('learner'), g.cfg)
+        probe = g.node('probe')
+        g.commands, g.rewards, g.distances = [], [], []
+        g.pub_js = probe.create_publisher(JointState, 'joint_states', RELIABLE_QOS)
+        g.pub_enc = probe.create_publisher(Int32, 'wheel_encoder', RELIABLE_QOS)
+        probe.create_subscription(Float64MultiArray, 'forward_position_controller/commands',
+                                  g.commands.append, RELIABLE_QOS)
+        probe.create_subscription(Float64, 'learner/reward', g.rewards.append, 10)
+        probe.create_subscription(Float64, 'learner/distance', g.distances.append, 10)
+        g.save = probe.create_client(Trigger, 'learner/save_checkpoint')
+        g.set_learning = probe.create_client(SetBool, 'learner/set_learning')
+        g.Trigger, g.SetBool, g.JointState, g.Int32 = Trigger, SetBool, JointState, Int32
+        wait_for(lambda: g.pub_js.get_subscription_count() and g.pub_enc
+                 .get_subscription_count(), 10, g.spin, 'learner subscriptions')
+        yield g
+    finally:
+        g.close()
+
+
+def drive(g, steps, t0=0):
+    """Play a toy simulator for ``steps`` lockstep steps: pulses follow joint 1's command."""
+    count, t = 0, t0
+    for _ in range(steps):
+        msg = g.JointState(name=['joint1', 'joint2'], position=[0.0, 0.0])
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(t * 200_000_000, 10**9)
+        n = len(g.commands)
+        g.pub_js.publish(msg)
+        g.pub_enc.publish(g.Int32(data=count))
+        wait_for(lambda: len(g.commands) > n, 10, g.spin, 'a command')
+        count += int(round(30 * g.commands[-1].data[0]))
+        t += 1
+    return t
+
+
+def test_services_pause_resume_and_save(inproc):
+    g = inproc
+    t = drive(g, 30)
+    wait_for(lambda: len(g.rewards) >= 29 and len(g.distances) >= 29, 5, g.spin, 'rewards')
+    assert g.distances[-1].data == pytest.approx(g.learner.ctl.distance_m)
+    response = g.call(g.set_learning, g.SetBool.Request(data=False))
+    assert response.success and not g.learner.ctl.learning
+    before = {k: v.copy() for k, v in g.learner.ctl.agent.state_dict().items()}
+    t = drive(g, 20, t)
+    for k, v in g.learner.ctl.agent.state_dict().items():
+        np.testing.assert_array_equal(v, before[k])  # paused: acted, nothing learned
+    assert g.call(g.set_learning, g.SetBool.Request(data=True)).success
+    drive(g, 20, t)
+    after = g.learner.ctl.agent.state_dict()
+    assert any(not np.array_equal(after[k], before[k]) for k in after)
+    response = g.call(g.save, g.Trigger.Request())
+    assert response.success, response.message
+    ckpt = load_checkpoint(g.cfg.checkpoint_path, config_hash=g.cfg.learner_hash(),
+                           shapes=LearningController(g.cfg).param_shapes())
+    assert ckpt['step'] == g.learner.ctl.step_count == 69
+    np.testing.assert_array_equal(ckpt['params']['theta'], after['theta'])
+
+
+def test_kill_9_then_restart_resumes_from_the_checkpoint(tmp_path):
+    env = child_env(fresh_domain(), tmp_path)
+    kids = Children(env, tmp_path)
+    ckpt_path = tmp_path / 'ckpt.npz'
+    interval = 50
+    learner_params = {'use_sim_time': 'true', 'checkpoint_path': ckpt_path,
+                      'checkpoint_interval': interval, 'steps_csv': tmp_path / 'steps.csv'}
+    try:
+        kids.start('simulator', node_argv('simulator_node', use_sim_time='true'))
+        learner = kids.start('learner', node_argv('learner_node', **learner_params))
+
+        def rows():
+            path = tmp_path / 'steps.csv'
+            return path.read_text().count('\n') - 1 if path.exists() else 0
+        # Written every 100 rows: at least 200 steps, 4 checkpoints.
+        wait_for(lambda: rows() >= 200, 60, what='200 steps')
+        os.killpg(learner.pid, signal.SIGKILL)
+        learner.wait(timeout=10)
+        shapes = LearningController(LearnerConfig()).param_shapes()
+        ckpt = load_checkpoint(ckpt_path, config_hash=LearnerConfig().learner_hash(),
+                               shapes=shapes)  # intact: loads and checks
+        assert ckpt['step'] % interval == 0 and ckpt['step'] >= rows() - interval - 100
+        assert not list(tmp_path.glob('ckpt.npz.*.tmp'))
+        summary = tmp_path / 'summary.json'
+        learner = kids.start('learner2', node_argv(
+            'learner_node', **learner_params, max_steps=ckpt['step'] + 60,
+            summary_path=summary))
+        learner.wait(timeout=60)
+        assert learner.returncode == 0, kids.log('learner2')
+        assert f'resumed from {ckpt_path} at step {ckpt["step"]}' in kids.log('learner2')
+        final = load_checkpoint(ckpt_path, config_hash=LearnerConfig().learner_hash(),
+                                shapes=shapes)
+        assert final['step'] == ckpt['step'] + 60
+        assert not np.array_equal(final['params']['theta'], ckpt['params']['theta'])
+    finally:
+        kids.close()

@@ -1,0 +1,102 @@
+"""Simulator node through real topics: lockstep advance, idempotent commands, reset."""
+import numpy as np
+import pytest
+
+from btac_ros.control.config import SimulatorConfig
+from btac_ros.control.lockstep import make_tag
+from ros_helpers import fresh_domain, InProcess, wait_for
+
+pytestmark = pytest.mark.timeout(60)
+
+
+@pytest.fixture
+def graph():
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray, Int32, MultiArrayDimension
+    from std_srvs.srv import Trigger
+    from btac_ros.ros.qos import RELIABLE_QOS
+    from btac_ros.ros.simulator_node import SimulatorNode
+    g = InProcess(fresh_domain())
+    try:
+        probe = g.node('probe')
+        g.js, g.enc, g.clock = [], [], []
+        probe.create_subscription(JointState, 'joint_states', g.js.append, RELIABLE_QOS)
+        probe.create_subscription(Int32, 'wheel_encoder', g.enc.append, RELIABLE_QOS)
+        probe.create_subscription(Clock, '/clock', g.clock.append, RELIABLE_QOS)
+        g.pub = probe.create_publisher(Float64MultiArray, 'forward_position_controller/commands',
+                                       RELIABLE_QOS)
+        g.reset = probe.create_client(Trigger, 'simulator/reset')
+        g.Trigger = Trigger
+        g.sim = SimulatorNode(g.node('simulator'), SimulatorConfig(idle_republish=30.0))
+        wait_for(lambda: g.pub.get_subscription_count(), 10, g.spin, 'simulator subscription')
+
+        def command(data, stamp=None):
+            msg = Float64MultiArray(data=list(data))
+            if stamp is not None:
+                msg.layout.dim = [MultiArrayDimension(label=make_tag(stamp), size=2, stride=2)]
+            g.pub.publish(msg)
+        g.command = command
+        yield g
+    finally:
+        g.close()
+        g.sim.close()
+
+
+def stamp(msg):
+    return msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+
+
+def next_obs(g, n):
+    wait_for(lambda: len(g.js) > n and len(g.enc) > n, 10, g.spin, 'an observation')
+    return g.js[-1], g.enc[-1]
+
+
+def wait_stamp(g, ns, copies=1):
+    """Wait until ``copies`` joint states stamped ``ns`` arrived; return the last one."""
+    wait_for(lambda: sum(stamp(m) == ns for m in g.js) >= copies, 10, g.spin, f'stamp {ns}')
+    g.spin_for(0.05)
+    return g.js[-1]
+
+
+def test_lockstep_commands_advance_exactly_once(graph):
+    g = graph
+    g.sim._publish()  # the initial observation (in case it went before the probe matched)
+    js = wait_stamp(g, 0)
+    assert list(js.name) == ['joint1', 'joint2']
+    g.command([0.5, -0.5], stamp=0)
+    wait_stamp(g, 200_000_000)
+    assert g.clock[-1].clock.nanosec == 200_000_000
+    # The same command again (a re-send): ignored, the latest observation re-published.
+    g.command([0.5, -0.5], stamp=0)
+    js = wait_stamp(g, 200_000_000, copies=2)
+    assert stamp(js) == 200_000_000 and g.sim.counters['ignored_commands'] == 1
+    assert g.sim.steps == 1
+    # An untagged command (another publisher) advances.
+    g.command([0.0, 0.0])
+    js = wait_stamp(g, 400_000_000)
+    assert g.sim.steps == 2
+    assert np.all(np.isfinite(js.position))
+
+
+def test_bad_commands_are_counted_and_skipped(graph):
+    g = graph
+    for data, counter, n in [([0.1], 'wrong_length', 1), ([0.1, 0.2, 0.3], 'wrong_length', 2),
+                             ([float('nan'), 0.0], 'non_finite', 1),
+                             ([2.0, 0.0], 'out_of_limits', 1)]:
+        g.command(data)
+        wait_for(lambda: g.sim.counters[counter] == n, 10, g.spin, counter)
+    g.spin_for(0.1)
+    assert g.sim.steps == 0 and g.sim.sim.sim_time == 0.0
+
+
+def test_reset_service_restarts_time_and_encoder(graph):
+    g = graph
+    for k in range(3):
+        g.command([0.5, 0.5] if k % 2 else [-0.5, -0.5])
+        wait_stamp(g, (k + 1) * 200_000_000)
+    n = len(g.js)
+    response = g.call(g.reset, g.Trigger.Request())
+    assert response.success
+    js, enc = next_obs(g, n)
+    assert stamp(js) == 0 and enc.data == 0 and g.sim.counters['resets'] == 1

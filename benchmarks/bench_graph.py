@@ -14,6 +14,7 @@ import argparse
 import json
 import os
 import pathlib
+import re
 import sys
 import tempfile
 import time
@@ -45,6 +46,16 @@ def main(argv=None):
     print(f'  learner observation-to-command latency (n={lat["n"]}): p50 {lat["p50"]:.3f} ms, '
           f'p90 {lat["p90"]:.3f} ms, p99 {lat["p99"]:.3f} ms, max {lat["max"]:.3f} ms '
           f'(target p99 <= 2 ms)')
+    # Lockstep is a ping-pong: at most one process computes at a time, so even on idle
+    # cores the step rate cannot beat 1 / (CPU per step of both); DDS wake-ups come on top.
+    found = re.search(r'stepped (\d+) commands; CPU from the first to the last: ([\d.]+) s',
+                      (out / 'simulator.log').read_text())
+    if found:
+        sim_ms = float(found.group(2)) / max(int(found.group(1)) - 1, 1) * 1e3
+        learner_ms = info['cpu_stepping_s'] / max(info['steps'] - 1, 1) * 1e3
+        print(f'  CPU per step while stepping: simulator {sim_ms:.3f} ms, learner '
+              f'{learner_ms:.3f} ms -> at most {1e3 / (sim_ms + learner_ms):.0f} steps/s '
+              'with both processes on otherwise idle cores')
     print(f'  load average before/after (1 min): {load_before[0]:.2f} / '
           f'{os.getloadavg()[0]:.2f} on {os.cpu_count()} cores')
     print(f'  run folder: {out}')

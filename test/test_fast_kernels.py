@@ -122,7 +122,7 @@ def test_flat_actor_critic_matches_reference(m):
                              VALUES, w, theta, costs, u_agent, u_env, z_env)
     np.testing.assert_allclose(costs, ref_costs, rtol=1e-9)
     np.testing.assert_allclose(w, agent.critic.w, rtol=1e-9, atol=1e-11)
-    np.testing.assert_allclose(theta.reshape(m, N), agent.policy.theta, rtol=1e-9, atol=1e-11)
+    np.testing.assert_allclose(theta.reshape(N, m).T, agent.policy.theta, rtol=1e-9, atol=1e-11)
 
 
 @pytest.mark.parametrize('m', [4, 64])
@@ -135,7 +135,7 @@ def test_q_learning_matches_reference(m):
     kernels.run_q_learning(m, 0, N_TRIALS, 1.0, 0.5, 0.1, MAX_STEPS, GRIDS, OFFSETS, VALUES,
                            w, costs, u_agent, u_env, z_env)
     np.testing.assert_allclose(costs, ref_costs, rtol=1e-9)
-    np.testing.assert_allclose(w.reshape(m, N), agent.w, rtol=1e-9, atol=1e-11)
+    np.testing.assert_allclose(w.reshape(N, m).T, agent.w, rtol=1e-9, atol=1e-11)
 
 
 @pytest.mark.parametrize('m', [4, 64])
@@ -148,7 +148,7 @@ def test_sarsa_matches_reference(m):
     kernels.run_sarsa(m, 0, N_TRIALS, 1.0, 0.1, 0.1, 0.9, MAX_STEPS, kernels.DEFAULT_PRUNE,
                       GRIDS, OFFSETS, VALUES, w, costs, u_agent, u_env, z_env)
     np.testing.assert_allclose(costs, ref_costs, rtol=1e-9)
-    np.testing.assert_allclose(w.reshape(m, N), agent.w, rtol=1e-9, atol=1e-11)
+    np.testing.assert_allclose(w.reshape(N, m).T, agent.w, rtol=1e-9, atol=1e-11)
 
 
 def test_env_step_matches_puddle_world():

@@ -1,6 +1,7 @@
 """The two-process graph: learning end to end, same-seed determinism, STALE and recovery."""
 import json
 import signal
+import time
 
 import numpy as np
 import pytest
@@ -39,6 +40,21 @@ def test_end_to_end_learns_within_limits_and_is_deterministic(tmp_path):
     # The same seed again: the identical reward sequence.
     (_, reward2, _), _ = run(tmp_path / 'two')
     np.testing.assert_array_equal(reward, reward2)
+
+
+def test_realtime_mode_steps_on_the_control_period(tmp_path):
+    start = time.monotonic()
+    code, _ = graph.run_graph('b', 8, 1, tmp_path, realtime=True, progress=False,
+                              domain_id=fresh_domain())
+    assert code == 0, (tmp_path / 'learner.log').read_text()
+    info = json.loads((tmp_path / 'summary.json').read_text())
+    assert info['steps'] == 8
+    # 0.2 s per step in wall-clock time (7 periods between the first and the last step).
+    assert info['stepping_s'] == pytest.approx(7 * 0.2, abs=0.15)
+    assert time.monotonic() - start > 1.4
+    servo = default_servo('b')
+    assert np.all(np.array(info['command_min']) >= np.array(servo.low))
+    assert np.all(np.array(info['command_max']) <= np.array(servo.high))
 
 
 def test_cli_rejects_bad_options(capsys):

@@ -1,4 +1,4 @@
-"""Learner node: --help without ROS, one-line parameter errors, services, kill -9 and resume."""
+"""Learner node: --help without ROS, one-line errors, services, kill -9 / SIGTERM and resume."""
 import os
 import signal
 import subprocess
@@ -119,28 +119,32 @@ def test_kill_9_then_restart_resumes_from_the_checkpoint(tmp_path):
         kids.start('simulator', node_argv('simulator_node', use_sim_time='true'))
         learner = kids.start('learner', node_argv('learner_node', **learner_params))
 
-        def rows():
+        def last_step():
             path = tmp_path / 'steps.csv'
-            return path.read_text().count('\n') - 1 if path.exists() else 0
-        # Written every 100 rows: at least 200 steps, 4 checkpoints.
-        wait_for(lambda: rows() >= 200, 60, what='200 steps')
+            lines = path.read_text().splitlines() if path.exists() else []
+            return int(lines[-1].split(',')[0]) if len(lines) > 1 else 0
+        # The step log is flushed every 100 rows and at each checkpoint.
+        wait_for(lambda: last_step() >= 200, 60, what='200 steps')
         os.killpg(learner.pid, signal.SIGKILL)
         learner.wait(timeout=10)
+        logged = last_step()
         shapes = LearningController(LearnerConfig()).param_shapes()
         ckpt = load_checkpoint(ckpt_path, config_hash=LearnerConfig().learner_hash(),
                                shapes=shapes)  # intact: loads and checks
-        assert ckpt['step'] % interval == 0 and ckpt['step'] >= rows() - interval - 100
+        assert ckpt['step'] % interval == 0 and 0 <= logged - ckpt['step'] <= interval
         assert not list(tmp_path.glob('ckpt.npz.*.tmp'))
-        summary = tmp_path / 'summary.json'
-        learner = kids.start('learner2', node_argv(
-            'learner_node', **learner_params, max_steps=ckpt['step'] + 60,
-            summary_path=summary))
-        learner.wait(timeout=60)
-        assert learner.returncode == 0, kids.log('learner2')
+        # Restart; then SIGTERM: it saves a checkpoint of its last step on the way out.
+        learner = kids.start('learner2', node_argv('learner_node', **learner_params))
+        wait_for(lambda: last_step() >= ckpt['step'] + 100, 60, what='100 more steps')
         assert f'resumed from {ckpt_path} at step {ckpt["step"]}' in kids.log('learner2')
+        learner.send_signal(signal.SIGTERM)
+        assert learner.wait(timeout=20) == 0, kids.log('learner2')
         final = load_checkpoint(ckpt_path, config_hash=LearnerConfig().learner_hash(),
                                 shapes=shapes)
-        assert final['step'] == ckpt['step'] + 60
+        assert final['step'] == last_step() >= ckpt['step'] + 100
         assert not np.array_equal(final['params']['theta'], ckpt['params']['theta'])
+        steps = [int(line.split(',')[0])
+                 for line in (tmp_path / 'steps.csv').read_text().splitlines()[1:]]
+        assert steps == list(range(1, final['step'] + 1))  # each step logged once
     finally:
         kids.close()

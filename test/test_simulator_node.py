@@ -11,6 +11,7 @@ pytestmark = pytest.mark.timeout(60)
 
 @pytest.fixture
 def graph():
+    from diagnostic_msgs.msg import DiagnosticArray
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray, Int32, MultiArrayDimension
@@ -24,6 +25,8 @@ def graph():
         probe.create_subscription(JointState, 'joint_states', g.js.append, RELIABLE_QOS)
         probe.create_subscription(Int32, 'wheel_encoder', g.enc.append, RELIABLE_QOS)
         probe.create_subscription(Clock, '/clock', g.clock.append, RELIABLE_QOS)
+        g.diags = []
+        probe.create_subscription(DiagnosticArray, '/diagnostics', g.diags.append, 10)
         g.pub = probe.create_publisher(Float64MultiArray, 'forward_position_controller/commands',
                                        RELIABLE_QOS)
         g.reset = probe.create_client(Trigger, 'simulator/reset')
@@ -88,6 +91,13 @@ def test_bad_commands_are_counted_and_skipped(graph):
         wait_for(lambda: g.sim.counters[counter] == n, 10, g.spin, counter)
     g.spin_for(0.1)
     assert g.sim.steps == 0 and g.sim.sim.sim_time == 0.0
+    g.sim._publish_diagnostics()
+
+    def values():
+        return {kv.key: kv.value for kv in g.diags[-1].status[0].values} if g.diags else {}
+    wait_for(lambda: values().get('out_of_limits') == '1', 5, g.spin, '/diagnostics')
+    assert values()['wrong_length'] == '2' and values()['non_finite'] == '1'
+    assert any(d.status[0].level == b'\x01' for d in g.diags)  # WARN
 
 
 def test_reset_service_restarts_time_and_encoder(graph):

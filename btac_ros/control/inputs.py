@@ -52,15 +52,18 @@ def joint_angles(names, positions, joints, low, high, tolerance):
 def command_angles(data, low, high):
     """Return a command's target angles, or None with WRONG_LENGTH, NON_FINITE or OUT_OF_LIMITS.
 
-    Targets within 1e-9 rad of a limit count as inside (and are clipped onto it).
+    Targets within 1e-9 rad of a limit count as inside (and are clipped onto it). Plain
+    Python on purpose: numpy costs more than it saves on two numbers, once per step.
     """
-    low = np.asarray(low, dtype=np.float64)
-    high = np.asarray(high, dtype=np.float64)
-    a = np.asarray(data, dtype=np.float64)
-    if a.shape != low.shape:
+    values = [float(v) for v in data]
+    if len(values) != len(low):
         return None, WRONG_LENGTH
-    if not np.all(np.isfinite(a)):
+    if not all(map(math.isfinite, values)):
         return None, NON_FINITE
-    if np.any(a < low - 1e-9) or np.any(a > high + 1e-9):
-        return None, OUT_OF_LIMITS
-    return np.clip(a, low, high), None
+    out = []
+    for v, lo, hi in zip(values, low, high):
+        lo, hi = float(lo), float(hi)
+        if v < lo - 1e-9 or v > hi + 1e-9:
+            return None, OUT_OF_LIMITS
+        out.append(min(max(v, lo), hi))
+    return np.array(out), None

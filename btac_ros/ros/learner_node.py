@@ -34,6 +34,27 @@ COUNTERS = (inputs.EMPTY, inputs.LENGTH_MISMATCH, inputs.MISSING_JOINT, inputs.U
             'duplicate_joint_states', 'resent_commands', 'stale_events', 'checkpoint_errors')
 
 
+def open_step_log(path, resume_step):
+    """Open the per-step CSV for appending; on resume keep only rows up to ``resume_step``.
+
+    Steps done after the checkpoint that was resumed from were lost with the learner; they
+    are dropped from the log, so every step appears once.
+    """
+    path = pathlib.Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    header = 'step,reward,distance_cm\n'
+    rows = []
+    if resume_step and path.exists():
+        for line in path.read_text().splitlines(keepends=True)[1:]:
+            head = line.split(',', 1)[0]
+            if line.endswith('\n') and head.isdigit() and int(head) <= resume_step:
+                rows.append(line)
+    tmp = path.with_suffix('.tmp')
+    tmp.write_text(header + ''.join(rows))
+    os.replace(tmp, path)
+    return open(path, 'a')
+
+
 class LearnerNode:
     """The learner: a thin ROS shell around LearningController (built by :func:`make`)."""
 
@@ -55,6 +76,7 @@ class LearnerNode:
         self.watchdog = Watchdog(cfg.stale_timeout)
         self.pairer = ObservationPairer()
         self.done = False
+        self.on_done = None  # set by the runner: ends the spin
         self.latencies = []
         self.first_step_at = self.last_step_at = None
         self.cmd_min = np.full(2, np.inf)
@@ -71,11 +93,7 @@ class LearnerNode:
         self._last_step_stamp = None
         self._csv = None
         if cfg.steps_csv:
-            path = pathlib.Path(cfg.steps_csv)
-            path.parent.mkdir(parents=True, exist_ok=True)
-            self._csv = open(path, 'a' if self.ctl.step_count else 'w')
-            if not self.ctl.step_count:
-                self._csv.write('step,reward,distance_cm\n')
+            self._csv = open_step_log(cfg.steps_csv, self.ctl.step_count)
         self.pub_cmd = node.create_publisher(Float64MultiArray,
                                              'forward_position_controller/commands',
                                              RELIABLE_QOS)
@@ -112,6 +130,8 @@ class LearnerNode:
         """Write the checkpoint now (if a path is set); return (ok, message)."""
         if not self.cfg.checkpoint_path:
             return False, 'checkpoint_path is not set'
+        if self._csv is not None:
+            self._csv.flush()  # the step log on disk covers every checkpointed step
         try:
             save_checkpoint(self.cfg.checkpoint_path, **self.ctl.checkpoint())
         except OSError as exc:
@@ -230,8 +250,8 @@ class LearnerNode:
             return
         now = time.monotonic()
         if self.first_step_at is None:
-            self.first_step_at = now
-        self.last_step_at = now
+            self.first_step_at, self.first_step_cpu = now, time.process_time()
+        self.last_step_at, self.last_step_cpu = now, time.process_time()
         step = self.ctl.step_count
         self.pub_reward.publish(self._float64(data=float(reward)))
         distance = self.ctl.distance_m
@@ -245,6 +265,8 @@ class LearnerNode:
             self.save()
         if self.cfg.max_steps and step >= self.cfg.max_steps:
             self.done = True
+            if self.on_done is not None:
+                self.on_done()
 
     # -- wall-clock watch ----------------------------------------------------------------
     def _on_watch(self):
@@ -295,6 +317,8 @@ class LearnerNode:
         span = (self.last_step_at - self.first_step_at) if self.first_step_at else 0.0
         return {'steps': self.ctl.step_count, 'distance_m': self.ctl.distance_m,
                 'wall_s': time.monotonic() - self.started, 'stepping_s': span,
+                'cpu_stepping_s': (self.last_step_cpu - self.first_step_cpu)
+                if self.first_step_at else 0.0,
                 'steps_per_s': (self.ctl.step_count - 1) / span if span > 0 else None,
                 'latency_ms': {**pct, 'max': float(lat.max()) if lat.size else None,
                                'n': int(lat.size)},

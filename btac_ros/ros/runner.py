@@ -6,17 +6,28 @@ from btac_ros.control.checkpoint import CheckpointError
 from btac_ros.control.config import ConfigError, from_values
 
 
-def spin_until_stopped(executor, is_done):
-    """Spin until SIGINT/SIGTERM or ``is_done()``; Python handlers so both always work."""
-    stop = []
+def spin_until_stopped(executor, wrapper):
+    """Spin until SIGINT/SIGTERM or the node is done (``wrapper.on_done`` is called).
+
+    The executor spins in C++; Python signal handlers run at the next Python callback
+    (the nodes' wall-clock timers fire at least every 1 s), complete the future and end
+    the spin.
+    """
+    from rclpy.task import Future
+    stop = Future()
+
+    def finish(reason):
+        if not stop.done():
+            stop.set_result(reason)
 
     def handler(signum, frame):
-        stop.append(signum)
+        finish(signum)
 
+    wrapper.on_done = lambda: finish('done')
     old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
-        while not stop and not is_done():
-            executor.spin_once(timeout_sec=0.1)
+        while not stop.done() and not wrapper.done:
+            executor.spin_until_future_complete(stop, timeout_sec=1.0)
     finally:
         for s, h in old.items():
             signal.signal(s, h)
@@ -44,7 +55,7 @@ def run_node(argv, name, params, config_cls, build, prog):
             return 2
         executor = EventsExecutor()
         executor.add_node(node)
-        spin_until_stopped(executor, lambda: wrapper.done)
+        spin_until_stopped(executor, wrapper)
         return 0
     finally:
         if wrapper is not None:

@@ -133,6 +133,9 @@ class SimulatorNode:
             return
         self.sim.step_period(angles)
         self.steps += 1
+        if self.steps == 1:
+            self._cpu_first = time.process_time()
+        self._cpu_last = time.process_time()
         self._publish()
 
     def _srv_reset(self, request, response):
@@ -158,7 +161,10 @@ class SimulatorNode:
             f'{NAME}: {self.node.get_fully_qualified_name()}', level, message, values))
 
     def close(self):
-        """Disconnect the physics client."""
+        """Log the step count and CPU time spent stepping; disconnect the physics client."""
+        if self.steps > 1:
+            self.log.info(f'stepped {self.steps} commands; CPU from the first to the last: '
+                          f'{self._cpu_last - self._cpu_first:.3f} s')
         self.sim.close()
 
 

@@ -202,6 +202,11 @@ def tile_active(x, y, grids, offsets, values, idx, val):
 
 # ------------------------------------------------------- deferred traces
 
+# Indices into parameter arrays are cast to np.uint64 in the hot loops: numba then
+# skips its negative-index wrap-around, which otherwise blocks vectorisation
+# (a 4x difference on the m-row loops).
+
+
 @njit(cache=True, nogil=True)
 def trace_read(w0, E, H, acc, p):
     """Return parameter p as it is now: w_t = w_0 + S_{t-1} E_{t-1} - H_{t-1}."""
@@ -266,22 +271,20 @@ def trace_fold(w0, E, H, live, live_idx, acc, keep, prune):
 
 
 @njit(cache=True, nogil=True)
-def trace_fold_columns(w0, E, H, col_live, col_idx, n, acc, keep, prune):
-    """``trace_fold`` for a rows x n matrix whose live entries are whole listed columns.
+def trace_fold_columns(w0, E, H, col_live, col_idx, m, acc, keep, prune):
+    """``trace_fold`` for a feature-major n x m matrix whose live entries are whole features.
 
     The flat softmax actor touches every row at the active features, so it
-    lists the columns (features) instead of the entries. A column is dropped
-    when its decayed trace is <= prune in every row.
+    lists the features (blocks of m entries) instead of the entries. A feature
+    is dropped when its decayed trace is <= prune in every row.
     """
     s = acc[0]
     c_t = 1.0 / acc[1]
-    n_rows = w0.size // n
     kept = 0
     for q in range(col_live[-1]):
         i = col_idx[q]
         largest = 0.0
-        for j in range(n_rows):
-            p = j * n + i
+        for p in range(i * m, (i + 1) * m):
             w0[p] += s * E[p] - H[p]
             H[p] = 0.0
             E[p] = E[p] * c_t if keep else 0.0
@@ -290,12 +293,45 @@ def trace_fold_columns(w0, E, H, col_live, col_idx, n, acc, keep, prune):
             col_idx[kept] = i
             kept += 1
         else:
-            for j in range(n_rows):
-                E[j * n + i] = 0.0
+            E[i * m:(i + 1) * m] = 0.0
             col_live[i] = 0
     col_live[-1] = kept
     acc[0] = 0.0
     acc[1] = 1.0
+
+
+@njit(cache=True, nogil=True)
+def row_values(out, w0, E, H, acc, idx, val):
+    """Return in out[k] = sum_i x_i w_t[i, k] for every row k of a feature-major w (n x m).
+
+    w_t = w_0 + S E - H read as in ``trace_read``; feature-major storage makes the
+    inner loop over k contiguous (the flat actor, Q-learning and SARSA read all m
+    rows at the 7 active features every step).
+    """
+    m = np.uint64(out.size)
+    s = acc[0]
+    out[:] = 0.0
+    for i in range(idx.size):
+        base = np.uint64(idx[i]) * m
+        v = val[i]
+        for k in range(m):
+            p = base + k
+            out[k] += (w0[p] + s * E[p] - H[p]) * v
+
+
+@njit(cache=True, nogil=True)
+def accumulate_rows(E, H, acc, idx, val, coef):
+    """``trace_accumulate`` of phi[i, k] = coef[k] x_i for every row k (feature-major)."""
+    m = np.uint64(coef.size)
+    s = acc[0]
+    scale = acc[1]
+    for i in range(idx.size):
+        base = np.uint64(idx[i]) * m
+        v = val[i]
+        for k in range(m):
+            g = coef[k] * v * scale
+            E[base + k] += g
+            H[base + k] += g * s
 
 
 @njit(cache=True, nogil=True)
@@ -335,7 +371,7 @@ def _critic_value(w, Ev, Hv, accv, idx, val):
     """V(s) = sum_i w_i x_i over the active features (eq. 7)."""
     v = 0.0
     for i in range(idx.size):
-        v += trace_read(w, Ev, Hv, accv, idx[i]) * val[i]
+        v += trace_read(w, Ev, Hv, accv, np.uint64(idx[i])) * val[i]
     return v
 
 
@@ -353,7 +389,8 @@ def run_actor_critic(tree, m, children, seed, n_trials, gamma, alpha_v, alpha_pi
     f_j = sigmoid(theta_j . x), branch y_j = 1 when u < f_j, eligibility
     (y_j - f_j) x on the path only (eq. 9). Like ``BinaryTreePolicy.sample``,
     a decision takes as many uniforms as the tree is deep, whatever the path.
-    Otherwise ``theta`` is m x n flattened, pi = softmax(theta . x) (eq. 10),
+    Otherwise ``theta`` is m x n stored feature-major (theta[i, k] at i * m + k),
+    pi = softmax(theta . x) (eq. 10),
     a = number of k with cumsum(pi)_k <= u (capped at m - 1; as
     ``SoftmaxPolicy.sample``), eligibility (1[j = a] - pi_j) x for every row j.
     Critic TD(lambda_v) on V = w . x (eq. 7); V(terminal) = 0; a truncated
@@ -380,13 +417,14 @@ def run_actor_critic(tree, m, children, seed, n_trials, gamma, alpha_v, alpha_pi
     path = np.empty(depth, np.int64)
     coef = np.empty(depth)
     pi = np.empty(m)
+    coef_flat = np.empty(m)
     total = 0
     for trial in range(n_trials):
         trace_fold(w, Ev, Hv, livev, lidxv, accv, False, prune)
         if tree:
             trace_fold(theta, Ep, Hp, livep, lidxp, accp, False, prune)
         else:
-            trace_fold_columns(theta, Ep, Hp, col_live, col_idx, n, accp, False, prune)
+            trace_fold_columns(theta, Ep, Hp, col_live, col_idx, m, accp, False, prune)
         x, y = env_reset(rng, u_env, pos)
         tile_active(x, y, grids, offsets, values, idx, val)
         cost = 0.0
@@ -399,7 +437,7 @@ def run_actor_critic(tree, m, children, seed, n_trials, gamma, alpha_v, alpha_pi
                 while True:
                     z = 0.0
                     for i in range(n_act):
-                        z += trace_read(theta, Ep, Hp, accp, j * n + idx[i]) * val[i]
+                        z += trace_read(theta, Ep, Hp, accp, np.uint64(j * n + idx[i])) * val[i]
                     f = sigmoid(z)
                     u = stream_next(u_agent, pos, 0) if replay else next_uniform(rng)
                     y_j = 1.0 if u < f else 0.0
@@ -417,13 +455,8 @@ def run_actor_critic(tree, m, children, seed, n_trials, gamma, alpha_v, alpha_pi
                     else:
                         next_uniform(rng)
             else:
-                zmax = -np.inf
-                for k in range(m):
-                    z = 0.0
-                    for i in range(n_act):
-                        z += trace_read(theta, Ep, Hp, accp, k * n + idx[i]) * val[i]
-                    pi[k] = z
-                    zmax = max(zmax, z)
+                row_values(pi, theta, Ep, Hp, accp, idx, val)
+                zmax = pi.max()
                 total_p = 0.0
                 for k in range(m):
                     pi[k] = math.exp(pi[k] - zmax)
@@ -455,22 +488,21 @@ def run_actor_critic(tree, m, children, seed, n_trials, gamma, alpha_v, alpha_pi
             delta = r + gamma * v_next - _critic_value(w, Ev, Hv, accv, idx, val)
             # Fig. 3 (3) and (5): critic, e_v(t) = x(t).
             for i in range(n_act):
-                trace_add(Ev, Hv, livev, lidxv, accv, idx[i], val[i])
+                trace_add(Ev, Hv, livev, lidxv, accv, np.uint64(idx[i]), val[i])
             trace_advance(accv, alpha_v * delta, inv_cv)
             # Fig. 3 (4) and (5): actor.
             if tree:
                 for q in range(n_path):
                     base = path[q] * n
                     for i in range(n_act):
-                        trace_add(Ep, Hp, livep, lidxp, accp, base + idx[i],
+                        trace_add(Ep, Hp, livep, lidxp, accp, np.uint64(base + idx[i]),
                                   coef[q] * val[i])
             else:
                 for i in range(n_act):
                     mark_live(col_live, col_idx, idx[i])
                 for k in range(m):
-                    g = (1.0 if k == a else 0.0) - pi[k]
-                    for i in range(n_act):
-                        trace_accumulate(Ep, Hp, accp, k * n + idx[i], g * val[i])
+                    coef_flat[k] = (1.0 if k == a else 0.0) - pi[k]
+                accumulate_rows(Ep, Hp, accp, idx, val, coef_flat)
             trace_advance(accp, alpha_pi * delta, inv_cp)
             if terminated or truncated:
                 break
@@ -480,7 +512,7 @@ def run_actor_critic(tree, m, children, seed, n_trials, gamma, alpha_v, alpha_pi
                 if tree:
                     trace_fold(theta, Ep, Hp, livep, lidxp, accp, True, prune)
                 else:
-                    trace_fold_columns(theta, Ep, Hp, col_live, col_idx, n, accp, True, prune)
+                    trace_fold_columns(theta, Ep, Hp, col_live, col_idx, m, accp, True, prune)
             x, y = x2, y2
             idx, idx2 = idx2, idx
             val, val2 = val2, val
@@ -490,7 +522,7 @@ def run_actor_critic(tree, m, children, seed, n_trials, gamma, alpha_v, alpha_pi
     if tree:
         trace_fold(theta, Ep, Hp, livep, lidxp, accp, False, prune)
     else:
-        trace_fold_columns(theta, Ep, Hp, col_live, col_idx, n, accp, False, prune)
+        trace_fold_columns(theta, Ep, Hp, col_live, col_idx, m, accp, False, prune)
     return total
 
 
@@ -534,14 +566,14 @@ def run_q_learning(m, seed, n_trials, gamma, alpha, epsilon, max_steps, grids, o
     """One run of epsilon-greedy Q-learning (sec. 3.5) with Q(s, a) = w_a . x.
 
     delta = r + gamma max_a Q(s', a) - Q(s, a_t) (max term 0 if terminal);
-    w_{a_t i} += alpha delta x_i. No traces, so no deferral: ``w`` (m x n
-    flattened) is updated in place. After the update only row a_t of Q(s', .)
-    changes, so only that entry is recomputed for the next choice.
+    w_{a_t i} += alpha delta x_i. No traces, so no deferral: ``w`` (m x n,
+    stored feature-major: w[a, i] at i * m + a) is updated in place. After the
+    update only entry a_t of Q(s', .) changes, so only it is recomputed for the
+    next choice.
     """
     rng = np.array([seed], np.uint64)
     replay = u_agent.size > 0
     pos = np.zeros(3, np.int64)
-    n = w.size // m
     dx, dy = directions(m)
     n_act = grids.size
     idx = np.empty(n_act, np.int64)
@@ -549,15 +581,13 @@ def run_q_learning(m, seed, n_trials, gamma, alpha, epsilon, max_steps, grids, o
     idx2 = np.empty(n_act, np.int64)
     val2 = np.empty(n_act)
     q = np.empty(m)
+    no_trace = np.zeros(w.size)
+    acc0 = np.array([0.0, 1.0])
     total = 0
     for trial in range(n_trials):
         x, y = env_reset(rng, u_env, pos)
         tile_active(x, y, grids, offsets, values, idx, val)
-        for k in range(m):
-            z = 0.0
-            for i in range(n_act):
-                z += w[k * n + idx[i]] * val[i]
-            q[k] = z
+        row_values(q, w, no_trace, no_trace, acc0, idx, val)
         cost = 0.0
         t = 0
         while True:
@@ -574,24 +604,16 @@ def run_q_learning(m, seed, n_trials, gamma, alpha, epsilon, max_steps, grids, o
             cost -= r
             truncated = (not terminated) and t >= max_steps
             tile_active(x2, y2, grids, offsets, values, idx2, val2)
-            q_next = 0.0
-            for k in range(m):
-                z = 0.0
-                for i in range(n_act):
-                    z += w[k * n + idx2[i]] * val2[i]
-                q[k] = z
-                if k == 0 or z > q_next:
-                    q_next = z
-            if terminated:
-                q_next = 0.0
+            row_values(q, w, no_trace, no_trace, acc0, idx2, val2)
+            q_next = 0.0 if terminated else q.max()
             delta = r + gamma * q_next - q_sa
             for i in range(n_act):
-                w[a * n + idx[i]] += alpha * delta * val[i]
+                w[np.uint64(idx[i] * m + a)] += alpha * delta * val[i]
             if terminated or truncated:
                 break
             z = 0.0
             for i in range(n_act):
-                z += w[a * n + idx2[i]] * val2[i]
+                z += w[np.uint64(idx2[i] * m + a)] * val2[i]
             q[a] = z
             x, y = x2, y2
             idx, idx2 = idx2, idx
@@ -609,12 +631,12 @@ def run_sarsa(m, seed, n_trials, gamma, alpha, epsilon, lambda_, max_steps, prun
     a_{t+1} is chosen from Q_{w_t}(s_{t+1}, .) before the update (none if s_{t+1}
     is terminal); delta = r + gamma Q_{w_t}(s_{t+1}, a_{t+1}) - Q_{w_t}(s_t, a_t);
     e_{a_t} += x_t; w += alpha delta e; e *= gamma lambda, the trace deferred as
-    in the module docstring (phi_t = x_t on row a_t).
+    in the module docstring (phi_t = x_t on row a_t). ``w`` is m x n stored
+    feature-major (w[a, i] at i * m + a).
     """
     rng = np.array([seed], np.uint64)
     replay = u_agent.size > 0
     pos = np.zeros(3, np.int64)
-    n = w.size // m
     dx, dy = directions(m)
     n_act = grids.size
     idx = np.empty(n_act, np.int64)
@@ -629,18 +651,14 @@ def run_sarsa(m, seed, n_trials, gamma, alpha, epsilon, lambda_, max_steps, prun
         trace_fold(w, E, H, live, live_idx, acc, False, prune)
         x, y = env_reset(rng, u_env, pos)
         tile_active(x, y, grids, offsets, values, idx, val)
-        for k in range(m):
-            z = 0.0
-            for i in range(n_act):
-                z += trace_read(w, E, H, acc, k * n + idx[i]) * val[i]
-            q[k] = z
+        row_values(q, w, E, H, acc, idx, val)
         a = epsilon_greedy(q, epsilon, rng, u_agent, pos, replay)
         cost = 0.0
         t = 0
         while True:
             q_sa = 0.0
             for i in range(n_act):
-                q_sa += trace_read(w, E, H, acc, a * n + idx[i]) * val[i]
+                q_sa += trace_read(w, E, H, acc, np.uint64(idx[i] * m + a)) * val[i]
             if replay:
                 z_x = stream_next(z_env, pos, 2)
                 z_y = stream_next(z_env, pos, 2)
@@ -655,16 +673,12 @@ def run_sarsa(m, seed, n_trials, gamma, alpha, epsilon, lambda_, max_steps, prun
             q_next = 0.0
             a2 = 0
             if not terminated:
-                for k in range(m):
-                    z = 0.0
-                    for i in range(n_act):
-                        z += trace_read(w, E, H, acc, k * n + idx2[i]) * val2[i]
-                    q[k] = z
+                row_values(q, w, E, H, acc, idx2, val2)
                 a2 = epsilon_greedy(q, epsilon, rng, u_agent, pos, replay)
                 q_next = q[a2]
             delta = r + gamma * q_next - q_sa
             for i in range(n_act):
-                trace_add(E, H, live, live_idx, acc, a * n + idx[i], val[i])
+                trace_add(E, H, live, live_idx, acc, np.uint64(idx[i] * m + a), val[i])
             trace_advance(acc, alpha * delta, inv_c)
             if terminated or truncated:
                 break

@@ -104,19 +104,20 @@ def run_one(algorithm, m, run, n_trials, seed, settings=Settings()):
             tree, m, np.ascontiguousarray(children, dtype=np.int64), kernel_seed, n_trials,
             s.gamma, s.alpha_v, s.alpha_pi, s.lambda_v, s.lambda_pi, s.max_steps, s.prune,
             _GRIDS, _OFFSETS, _VALUES, w, theta, costs, _EMPTY, _EMPTY, _EMPTY)
-        params = {'w': w, 'theta': theta.reshape(rows, N_FEATURES)}
+        theta = theta.reshape(rows, N_FEATURES) if tree else theta.reshape(N_FEATURES, m).T
+        params = {'w': w, 'theta': theta}
     elif algorithm == 'q':
         w = np.zeros(m * N_FEATURES)
         steps = kernels.run_q_learning(
             m, kernel_seed, n_trials, s.gamma, s.q_alpha, s.q_epsilon, s.max_steps,
             _GRIDS, _OFFSETS, _VALUES, w, costs, _EMPTY, _EMPTY, _EMPTY)
-        params = {'w': w.reshape(m, N_FEATURES)}
+        params = {'w': w.reshape(N_FEATURES, m).T}
     else:
         w = np.zeros(m * N_FEATURES)
         steps = kernels.run_sarsa(
             m, kernel_seed, n_trials, s.gamma, s.sarsa_alpha, s.sarsa_epsilon, s.sarsa_lambda,
             s.max_steps, s.prune, _GRIDS, _OFFSETS, _VALUES, w, costs, _EMPTY, _EMPTY, _EMPTY)
-        params = {'w': w.reshape(m, N_FEATURES)}
+        params = {'w': w.reshape(N_FEATURES, m).T}
     return costs, int(steps), params
 
 

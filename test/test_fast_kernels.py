@@ -93,7 +93,8 @@ MAX_STEPS = 150
                                       (64, 'ordered')])
 def test_tree_actor_critic_matches_reference(m, layout):
     u_agent, u_env, z_env = streams(m)
-    structure = ordered_tree(m) if layout == 'ordered' else random_tree(m, np.random.default_rng(1))
+    structure = ordered_tree(m) if layout == 'ordered' else \
+        random_tree(m, np.random.default_rng(1))
     agent = ActorCritic(BinaryTreePolicy(structure, N), N)
     ref_costs = run_reference(agent, m, N_TRIALS, MAX_STEPS, u_agent, u_env, z_env)
     w = np.zeros(N)

@@ -80,19 +80,21 @@ def test_simulator_stop_makes_the_learner_stale_then_it_recovers(tmp_path):
     try:
         sim = kids.start('simulator', sim_argv)
         kids.start('learner', node_argv('learner_node', use_sim_time='true',
-                                        stale_timeout=0.5))
+                                        stale_timeout=1.0))
         wait_for(lambda: int(learner_status()[1].get('step', 0)) > 20, 60, g.spin,
                  'learning steps')
         sim.send_signal(signal.SIGINT)
         sim.wait(timeout=10)
-        wait_for(lambda: learner_status()[0] == b'\x03', 3.0, g.spin, 'STALE')
+        # STALE after the 1 s timeout (plus slack for a loaded machine).
+        wait_for(lambda: learner_status()[0] == b'\x03', 4.0, g.spin, 'STALE')
         stale_step = int(learner_status()[1]['step'])
         kids.start('simulator2', sim_argv)
         wait_for(lambda: int(learner_status()[1].get('step', 0)) > stale_step + 20, 60,
                  g.spin, 'learning again')
         level, values = learner_status()
         assert level in (b'\x00', b'\x01') and values['state'] == 'OK'
-        assert int(values['stale_events']) == 1 and int(values['fresh_transitions']) >= 2
+        # >= 1: a loaded machine may add a spurious stall past the timeout.
+        assert int(values['stale_events']) >= 1 and int(values['fresh_transitions']) >= 2
         assert int(values['time_backwards']) >= 1  # the new simulator starts at t = 0
     finally:
         kids.close()

@@ -121,7 +121,8 @@ def test_kill_9_then_restart_resumes_from_the_checkpoint(tmp_path):
 
         def last_step():
             path = tmp_path / 'steps.csv'
-            lines = path.read_text().splitlines() if path.exists() else []
+            # Complete lines only (a buffer flush may end mid-line).
+            lines = path.read_text().split('\n')[:-1] if path.exists() else []
             return int(lines[-1].split(',')[0]) if len(lines) > 1 else 0
         # The step log is flushed every 100 rows and at each checkpoint.
         wait_for(lambda: last_step() >= 200, 60, what='200 steps')

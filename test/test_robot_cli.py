@@ -80,3 +80,9 @@ def test_short_end_to_end_run(capsys, tmp_path):
                if (r['robot'], r['algorithm'], r['seed']) == ('a', 'btac', '4')]
     cm = again[('a', 'btac', 4, 12)] * robot_cli.CM_PER_PULSE
     np.testing.assert_allclose(cm, btac_a4, atol=1e-4)
+
+
+def test_random_reference_is_available():
+    results = robot_cli.run_sweep(('b',), ('random',), [0], 5, jobs=1)
+    assert results[('b', 'random', 0, 5)].shape == (5,)
+    assert results[('b', 'gait', 0, 5)].shape == (5,)

@@ -115,3 +115,14 @@ def test_truncation_and_bad_options():
         CrawlerEnv('a', obs='pixels')
     with pytest.raises(ValueError, match='max_episode_steps'):
         CrawlerEnv('a', max_episode_steps=0)
+
+
+def test_registered_with_gymnasium():
+    import gymnasium as gym
+    env = gym.make('btac_ros.robots.envs:CrawlerB-v0', action='multi')
+    try:
+        obs, _ = env.reset(seed=2)
+        assert env.action_space.shape == (2,) and obs.shape == (2,)
+        assert env.unwrapped.robot == 'b'
+    finally:
+        env.close()

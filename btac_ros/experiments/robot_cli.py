@@ -14,8 +14,8 @@ function of the 64 states is representable). The mapping u = i / 7 would merge 6
 every grid (rank 49).
 
 Outputs in ``--out``: ``distance.csv`` (robot,algorithm,seed,step,distance_cm; algorithm
-'btac', 'flat' or 'gait' for the hand-written reference), ``distance.png``, and a summary
-on stdout.
+'btac', 'flat', optionally 'random' (uniformly random actions), and 'gait' for the
+hand-written reference), ``distance.png``, and a summary on stdout.
 """
 from concurrent.futures import ProcessPoolExecutor
 import csv
@@ -29,6 +29,7 @@ import numpy as np
 from btac_ros.robots.encoder import WheelEncoder
 
 ALGORITHMS = ('btac', 'flat')
+REFERENCES = ('random',)  # optional: uniformly random actions, for comparison
 ROBOTS = ('a', 'b')
 PAPER = {'gamma': 0.9, 'alpha_pi': 0.1, 'alpha_v': 0.1, 'lambda_v': 0.9, 'lambda_pi': 0.9}
 SPEED_WINDOW = 200  # steps of the trailing window that defines "gait speed at step t"
@@ -44,12 +45,14 @@ def add_arguments(parser):
     parser.add_argument('--seed', type=int, default=0, help='base seed; run k uses seed + k (0)')
     parser.add_argument('--jobs', type=int, default=2, help='worker processes (2)')
     parser.add_argument('--robots', default='a,b', help="comma list of 'a', 'b' (a,b)")
-    parser.add_argument('--algorithms', default='btac,flat', help='comma list (btac,flat)')
+    parser.add_argument('--algorithms', default='btac,flat',
+                        help='comma list of btac, flat, random (btac,flat)')
     parser.add_argument('--no-plot', action='store_true', help='skip distance.png')
 
 
 def state_point(index):
     """Return the tile-box point (u1, u2) of the joint index pair ``index``: (i + 0.5) / 8."""
+    # Not in the paper (it only says Fig. 6's tile coding is used): see the module docstring.
     return (np.asarray(index, dtype=np.float64) + 0.5) / POSITIONS
 
 
@@ -83,6 +86,8 @@ def run_learner(env, algorithm, seed, steps):
     The same ``seed`` gives the same start pose for every algorithm (paired runs).
     """
     env_seed, rng = run_seeds(seed)
+    if algorithm == 'random':
+        return run_random(env, env_seed, rng, steps)
     agent, coder = make_learner(algorithm, rng)
     features = [coder.active(state_point(divmod(s, POSITIONS))) for s in range(POSITIONS ** 2)]
     obs, _ = env.reset(seed=env_seed)
@@ -96,6 +101,18 @@ def run_learner(env, algorithm, seed, steps):
         # The run ends after `steps` steps: bootstrap on V(s_T) (truncation).
         action = agent.step(reward, features[obs[0] * POSITIONS + obs[1]],
                             terminated=terminated, truncated=t == steps - 1)
+    return out
+
+
+def run_random(env, env_seed, rng, steps):
+    """Return the accumulated reward (pulses) per step of uniformly random actions."""
+    env.reset(seed=env_seed)
+    actions = rng.integers(0, POSITIONS ** 2, steps)
+    total = 0
+    out = np.empty(steps, dtype=np.int64)
+    for t in range(steps):
+        total += int(env.step(int(actions[t]))[1])
+        out[t] = total
     return out
 
 
@@ -163,11 +180,11 @@ def summarise(results, robots, algorithms, seeds, steps, cm_per_pulse):
     for r in robots:
         gait = results[(r, 'gait', 0, steps)] * cm_per_pulse
         g_last = gait[-1] - (gait[-last - 1] if last < steps else 0.0)
-        lines.append(f'  robot {r} gait  {g_last:8.1f}  (hand-written, deterministic)')
+        lines.append(f'  robot {r} gait   {g_last:8.1f}  (hand-written, deterministic)')
         for a in algorithms:
             d = np.array([results[(r, a, s, steps)] for s in seeds]) * cm_per_pulse
             d_last = d[:, -1] - (d[:, -last - 1] if last < steps else 0.0)
-            lines.append(f'  robot {r} {a:5s} {d_last.mean():8.1f} +- {d_last.std():6.1f} '
+            lines.append(f'  robot {r} {a:6s} {d_last.mean():8.1f} +- {d_last.std():6.1f} '
                          f'[{d_last.min():.1f}, {d_last.max():.1f}]; total at step {steps}: '
                          f'{d[:, -1].mean():.1f}')
     lines.append(f'gait speed at step t = distance over the trailing {SPEED_WINDOW} steps / '
@@ -182,7 +199,7 @@ def summarise(results, robots, algorithms, seeds, steps, cm_per_pulse):
             hits = [first_step_above(c, ref / 2) for c in d]
             got = sorted(h for h in hits if h is not None)
             median = f'{int(np.median(got))}' if got else 'n/a'
-            lines.append(f'    {a:5s} mean curve first beats half at step '
+            lines.append(f'    {a:6s} mean curve first beats half at step '
                          f'{mean_hit if mean_hit is not None else "never"}; per seed: '
                          f'{len(got)}/{len(seeds)} do, median step {median}')
     return lines
@@ -206,8 +223,8 @@ def plot(path, results, robots, algorithms, seeds, steps, cm_per_pulse):
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
-    colours = {'btac': 'tab:blue', 'flat': 'tab:red'}
-    labels = {'btac': 'binary-tree AC', 'flat': 'flat AC'}
+    colours = {'btac': 'tab:blue', 'flat': 'tab:red', 'random': 'tab:grey'}
+    labels = {'btac': 'binary-tree AC', 'flat': 'flat AC', 'random': 'random actions'}
     fig, axes = plt.subplots(1, len(robots), figsize=(5.5 * len(robots), 4), squeeze=False)
     t = np.arange(1, steps + 1)
     for ax, r in zip(axes[0], robots):
@@ -246,7 +263,7 @@ def run(args):
         if args.seed < 0:
             raise ValueError(f'--seed must be >= 0, got {args.seed}')
         robots = _parse_list(args.robots, ROBOTS, 'robots')
-        algorithms = _parse_list(args.algorithms, ALGORITHMS, 'algorithms')
+        algorithms = _parse_list(args.algorithms, ALGORITHMS + REFERENCES, 'algorithms')
         out = pathlib.Path(args.out)
         if out.exists() and not out.is_dir():
             raise ValueError(f'--out {out} exists and is not a folder')

@@ -24,8 +24,9 @@ ROBOTS = ('a', 'b')
 JOINT_NAMES = ('joint1', 'joint2')
 FLOOR_FRICTION = 1.0  # Bullet multiplies the two bodies' frictions: the link's value counts.
 SETTLE_TIME = 0.5  # s of physics after reset so the robot rests on the floor at time 0
-# Solver settings: pyramid friction and 10 iterations cost a third of PyBullet's defaults
-# (cone friction, 50 iterations) and keep contact penetration below 1 mm here.
+# Solver settings: pyramid friction and 10 iterations cost about a third of PyBullet's
+# defaults (cone friction, 50 iterations); contacts still penetrate the floor < 1 mm
+# (measured over gait and random runs of both robots).
 SOLVER_ITERATIONS = 10
 CONE_FRICTION = 0
 # The wheel integrates the base's motion every 8 physics steps (6 times per 0.2 s period);

@@ -1,7 +1,7 @@
 """Gymnasium environments of the simulated crawlers (paper sec. 5), one per robot.
 
 Both wrap :class:`btac_ros.robots.crawler.CrawlerSim`, the same code the ROS simulator node
-wraps.
+wraps. Registered as ``gym.make('btac_ros.robots.envs:CrawlerA-v0')`` (and ``CrawlerB-v0``).
 """
 import gymnasium as gym
 from gymnasium import spaces
@@ -159,3 +159,8 @@ class CrawlerBEnv(CrawlerEnv):
 
     def __init__(self, **kwargs):
         super().__init__('b', **kwargs)
+
+
+# gym.make('btac_ros.robots.envs:CrawlerA-v0') imports this module and finds these ids.
+gym.register('CrawlerA-v0', entry_point=CrawlerAEnv)
+gym.register('CrawlerB-v0', entry_point=CrawlerBEnv)

@@ -73,6 +73,8 @@ from numba import njit
 from btac_ros.core.envs.puddle_world import (
     GOAL_SUM, NOISE_SD, PENALTY, PUDDLE_RADIUS, PUDDLES, STEP)
 
+JIT = {'cache': True, 'nogil': True, 'error_model': 'numpy'}
+"""numba options of every kernel: cached, GIL released, IEEE division (no zero checks)."""
 FOLD_SCALE = 1e3
 """Renormalise the deferred traces when c^-t exceeds this."""
 DEFAULT_PRUNE = 1e-20
@@ -85,7 +87,7 @@ _P1X0, _P1Y0, _P1X1, _P1Y1 = PUDDLES[1]
 
 # ---------------------------------------------------------------- environment
 
-@njit(cache=True, nogil=True)
+@njit(**JIT)
 def segment_distance(px, py, x0, y0, x1, y1):
     """Distance from (px, py) to the segment (x0, y0)-(x1, y1) (as ``puddle_world``)."""
     dx = x1 - x0
@@ -99,7 +101,7 @@ def segment_distance(px, py, x0, y0, x1, y1):
     return math.hypot(px - (x0 + t * dx), py - (y0 + t * dy))
 
 
-@njit(cache=True, nogil=True)
+@njit(**JIT)
 def puddle_depth(x, y):
     """Sum over the two puddles of max(0, PUDDLE_RADIUS - distance to its axis)."""
     d0 = PUDDLE_RADIUS - segment_distance(x, y, _P0X0, _P0Y0, _P0X1, _P0Y1)
@@ -107,7 +109,7 @@ def puddle_depth(x, y):
     return max(0.0, d0) + max(0.0, d1)
 
 
-@njit(cache=True, nogil=True)
+@njit(**JIT)
 def env_step(x, y, dx, dy, noise_x, noise_y):
     """One move of ``PuddleWorldEnv``: return (x', y', reward, terminated).
 
@@ -120,7 +122,7 @@ def env_step(x, y, dx, dy, noise_x, noise_y):
     return nx, ny, reward, nx + ny >= GOAL_SUM
 
 
-@njit(cache=True, nogil=True)
+@njit(**JIT)
 def directions(m):
     """Return (dx[m], dy[m]): action k moves STEP at angle 2*pi*k/m."""
     dx = np.empty(m)
@@ -138,7 +140,7 @@ _MIX2 = np.uint64(0x94D049BB133111EB)
 _S30, _S27, _S31, _S11 = np.uint64(30), np.uint64(27), np.uint64(31), np.uint64(11)
 
 
-@njit(cache=True, nogil=True)
+@njit(**JIT)
 def next_uniform(rng):
     """Return a uniform float in [0, 1) from the splitmix64 generator whose state is rng[0].
 
@@ -153,7 +155,7 @@ def next_uniform(rng):
     return (z >> _S11) * (1.0 / 9007199254740992.0)
 
 
-@njit(cache=True, nogil=True)
+@njit(**JIT)
 def next_normal_pair(rng):
     """Return two independent standard normals (Box-Muller on two uniforms)."""
     radius = math.sqrt(-2.0 * math.log(1.0 - next_uniform(rng)))
@@ -161,7 +163,7 @@ def next_normal_pair(rng):
     return radius * math.cos(angle), radius * math.sin(angle)
 
 
-@njit(cache=True, nogil=True)
+@njit(**JIT)
 def stream_next(stream, pos, slot):
     """Return stream[pos[slot]] and advance pos[slot] (replay of given random numbers)."""
     i = pos[slot]
@@ -169,7 +171,7 @@ def stream_next(stream, pos, slot):
     return stream[i]
 
 
-@njit(cache=True, nogil=True)
+@njit(**JIT)
 def env_reset(rng, u_env, pos):
     """Uniform start over the non-goal states by rejection sampling (x then y)."""
     while True:
@@ -185,7 +187,7 @@ def env_reset(rng, u_env, pos):
 
 # ------------------------------------------------------------------ features
 
-@njit(cache=True, nogil=True)
+@njit(**JIT)
 def tile_active(x, y, grids, offsets, values, idx, val):
     """Sparse tile features of (x, y) in [0, 1]^2, as ``TileCoder.active``.
 
@@ -207,13 +209,13 @@ def tile_active(x, y, grids, offsets, values, idx, val):
 # (a 4x difference on the m-row loops).
 
 
-@njit(cache=True, nogil=True)
+@njit(**JIT)
 def trace_read(w0, E, H, acc, p):
     """Return parameter p as it is now: w_t = w_0 + S_{t-1} E_{t-1} - H_{t-1}."""
     return w0[p] + acc[0] * E[p] - H[p]
 
 
-@njit(cache=True, nogil=True)
+@njit(**JIT)
 def mark_live(live, live_idx, p):
     """List entry p as live (branch-free, so numba inlines it): live[p] = 1, live[-1] counts."""
     n_live = live[-1]
@@ -222,7 +224,7 @@ def mark_live(live, live_idx, p):
     live[p] = 1
 
 
-@njit(cache=True, nogil=True)
+@njit(**JIT)
 def trace_accumulate(E, H, acc, p, phi):
     """Accumulate eligibility phi_t at entry p: E += phi c^-t, H += phi c^-t S_{t-1}."""
     g = phi * acc[1]
@@ -230,21 +232,21 @@ def trace_accumulate(E, H, acc, p, phi):
     H[p] += g * acc[0]
 
 
-@njit(cache=True, nogil=True)
+@njit(**JIT)
 def trace_add(E, H, live, live_idx, acc, p, phi):
     """``trace_accumulate`` and ``mark_live`` for entry p."""
     trace_accumulate(E, H, acc, p, phi)
     mark_live(live, live_idx, p)
 
 
-@njit(cache=True, nogil=True)
+@njit(**JIT)
 def trace_advance(acc, alpha_delta, inv_c):
     """S_t = S_{t-1} + alpha delta_t c^t, then t <- t + 1 (the decay of Fig. 3, step 5)."""
     acc[0] += alpha_delta / acc[1]
     acc[1] *= inv_c
 
 
-@njit(cache=True, nogil=True)
+@njit(**JIT)
 def trace_fold(w0, E, H, live, live_idx, acc, keep, prune):
     """Renormalise: w_0 += S E - H; E <- c^t E (or 0 unless ``keep``); H, S <- 0; t <- 0.
 
@@ -270,7 +272,7 @@ def trace_fold(w0, E, H, live, live_idx, acc, keep, prune):
     acc[1] = 1.0
 
 
-@njit(cache=True, nogil=True)
+@njit(**JIT)
 def trace_fold_columns(w0, E, H, col_live, col_idx, m, acc, keep, prune):
     """``trace_fold`` for a feature-major n x m matrix whose live entries are whole features.
 
@@ -300,7 +302,7 @@ def trace_fold_columns(w0, E, H, col_live, col_idx, m, acc, keep, prune):
     acc[1] = 1.0
 
 
-@njit(cache=True, nogil=True)
+@njit(**JIT)
 def row_values(out, w0, E, H, acc, idx, val):
     """Return in out[k] = sum_i x_i w_t[i, k] for every row k of a feature-major w (n x m).
 
@@ -319,7 +321,7 @@ def row_values(out, w0, E, H, acc, idx, val):
             out[k] += (w0[p] + s * E[p] - H[p]) * v
 
 
-@njit(cache=True, nogil=True)
+@njit(**JIT)
 def accumulate_rows(E, H, acc, idx, val, coef):
     """``trace_accumulate`` of phi[i, k] = coef[k] x_i for every row k (feature-major)."""
     m = np.uint64(coef.size)
@@ -334,14 +336,14 @@ def accumulate_rows(E, H, acc, idx, val, coef):
             H[base + k] += g * s
 
 
-@njit(cache=True, nogil=True)
+@njit(**JIT)
 def new_trace(size):
     """Return empty trace state (E, H, live, live_idx, acc) for ``size`` parameters."""
     return (np.zeros(size), np.zeros(size), np.zeros(size + 1, np.int64),
             np.empty(size + 1, np.int64), np.array([0.0, 1.0]))
 
 
-@njit(cache=True, nogil=True)
+@njit(**JIT)
 def tree_depth(children):
     """Return the number of nodes on the longest root-to-leaf path from node 0."""
     depth = np.zeros(children.shape[0], np.int64)
@@ -357,7 +359,7 @@ def tree_depth(children):
     return deepest
 
 
-@njit(cache=True, nogil=True)
+@njit(**JIT)
 def sigmoid(z):
     """Return f = 1 / (1 + exp(-z)) without overflow (eq. 8; as ``tree_policy.sigmoid``)."""
     if z >= 0.0:
@@ -366,7 +368,7 @@ def sigmoid(z):
     return e / (1.0 + e)
 
 
-@njit(cache=True, nogil=True)
+@njit(**JIT)
 def _critic_value(w, Ev, Hv, accv, idx, val):
     """V(s) = sum_i w_i x_i over the active features (eq. 7)."""
     v = 0.0
@@ -377,7 +379,7 @@ def _critic_value(w, Ev, Hv, accv, idx, val):
 
 # ----------------------------------------------------------------- learners
 
-@njit(cache=True, nogil=True)
+@njit(**JIT)
 def run_actor_critic(tree, m, children, seed, n_trials, gamma, alpha_v, alpha_pi,
                      lambda_v, lambda_pi, max_steps, prune, grids, offsets, values,
                      w, theta, costs, u_agent, u_env, z_env):
@@ -526,7 +528,7 @@ def run_actor_critic(tree, m, children, seed, n_trials, gamma, alpha_v, alpha_pi
     return total
 
 
-@njit(cache=True, nogil=True)
+@njit(**JIT)
 def epsilon_greedy(q, epsilon, rng, u_agent, pos, replay):
     """Epsilon-greedy on q (as ``q_learning.epsilon_greedy``), one uniform per decision.
 
@@ -539,17 +541,17 @@ def epsilon_greedy(q, epsilon, rng, u_agent, pos, replay):
         u = stream_next(u_agent, pos, 0) if replay else next_uniform(rng)
         return int(u * m)
     best = q[0]
+    first = 0
     n_best = 1
     for k in range(1, m):
         if q[k] > best:
             best = q[k]
+            first = k
             n_best = 1
         elif q[k] == best:
             n_best += 1
     if n_best == 1:
-        for k in range(m):
-            if q[k] == best:
-                return k
+        return first
     u = stream_next(u_agent, pos, 0) if replay else next_uniform(rng)
     pick = int(u * n_best)
     for k in range(m):
@@ -560,7 +562,7 @@ def epsilon_greedy(q, epsilon, rng, u_agent, pos, replay):
     return m - 1
 
 
-@njit(cache=True, nogil=True)
+@njit(**JIT)
 def run_q_learning(m, seed, n_trials, gamma, alpha, epsilon, max_steps, grids, offsets,
                    values, w, costs, u_agent, u_env, z_env):
     """One run of epsilon-greedy Q-learning (sec. 3.5) with Q(s, a) = w_a . x.
@@ -623,7 +625,7 @@ def run_q_learning(m, seed, n_trials, gamma, alpha, epsilon, max_steps, grids, o
     return total
 
 
-@njit(cache=True, nogil=True)
+@njit(**JIT)
 def run_sarsa(m, seed, n_trials, gamma, alpha, epsilon, lambda_, max_steps, prune, grids,
               offsets, values, w, costs, u_agent, u_env, z_env):
     """One run of epsilon-greedy SARSA(lambda) (sec. 3.5) with deferred traces.

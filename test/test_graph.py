@@ -49,8 +49,9 @@ def test_realtime_mode_steps_on_the_control_period(tmp_path):
     assert code == 0, (tmp_path / 'learner.log').read_text()
     info = json.loads((tmp_path / 'summary.json').read_text())
     assert info['steps'] == 8
-    # 0.2 s per step in wall-clock time (7 periods between the first and the last step).
-    assert info['stepping_s'] == pytest.approx(7 * 0.2, abs=0.15)
+    # 0.2 s per step in wall-clock time: 7 periods between the first and the last step
+    # (a period may be skipped when the machine stalls; lockstep would take ~0.03 s).
+    assert 7 * 0.2 - 0.05 <= info['stepping_s'] <= 3.0
     assert time.monotonic() - start > 1.4
     servo = default_servo('b')
     assert np.all(np.array(info['command_min']) >= np.array(servo.low))

@@ -75,8 +75,9 @@ def node_commands(robot, steps, seed, out, realtime=False, algorithm='btac', ext
             args += ['-p', f'{k}:={v}']
         return args
 
+    # The simulator is the clock: it does not listen to its own /clock (use_sim_time off).
     sim = [sys.executable, '-m', 'btac_ros.ros.simulator_node', '--ros-args',
-           *params(robot=robot, mode=mode, seed=sim_seed, use_sim_time=sim_time)]
+           *params(robot=robot, mode=mode, seed=sim_seed)]
     learner = [sys.executable, '-m', 'btac_ros.ros.learner_node', '--ros-args',
                *params(mode=mode, seed=learner_seed, algorithm=algorithm, max_steps=steps,
                        joint_low=list(servo.low), joint_high=list(servo.high),

@@ -1,4 +1,6 @@
 """Actor-critic (Fig. 3, sec. 3.3): hand-computed updates, traces, episode ends, learning."""
+import math
+
 import numpy as np
 import pytest
 
@@ -73,6 +75,63 @@ def test_truncation_bootstraps_and_termination_does_not():
     assert ac.delta == pytest.approx(-2.1)
     with pytest.raises(RuntimeError, match='start'):
         ac.step(-1.0, x1)
+
+
+def test_hand_computed_update_with_discount_and_distinct_lambdas():
+    """gamma, lambda_v and lambda_pi all differ from 1 and from each other (sec. 5 uses 0.9)."""
+    ac = ActorCritic(BinaryTreePolicy.ordered(2, 2), 2, gamma=0.9, alpha_v=0.2, alpha_pi=0.1,
+                     lambda_v=0.5, lambda_pi=0.8)
+    ac.rng = ScriptedRng([0.2, 0.7])
+    ac.critic.w[:] = [1.0, 2.0]
+    x0, x1, x2 = np.array([1.0, 0.0]), np.array([0.0, 1.0]), np.array([1.0, 1.0])
+    # m = 2: one node, branch 1 = action 0. f = 0.5; 0.2 < 0.5 -> y = 1, coef = 0.5.
+    assert ac.start(x0) == 0
+    # delta = -1 + 0.9 * V(x1) - V(x0) = -1 + 0.9 * 2 - 1 = -0.2.
+    # Critic: e_v = x0; w = (1, 2) + 0.2 * -0.2 * (1, 0) = (0.96, 2); e_v *= 0.9 * 0.5.
+    # Actor: e_pi = 0.5 * x0; theta = 0.1 * -0.2 * (0.5, 0) = (-0.01, 0); e_pi *= 0.9 * 0.8.
+    # Next, at x1: theta . x1 = 0 -> f = 0.5; 0.7 >= 0.5 -> y = 0 (action 1), coef = -0.5.
+    assert ac.step(-1.0, x1) == 1
+    assert ac.delta == pytest.approx(-0.2)
+    np.testing.assert_allclose(ac.critic.w, [0.96, 2.0])
+    np.testing.assert_allclose(ac.critic.e_v, [0.45, 0.0])
+    np.testing.assert_allclose(ac.policy.theta, [[-0.01, 0.0]])
+    np.testing.assert_allclose(ac.e_pi, [[0.36, 0.0]])
+    # Truncated: delta = 0.5 + 0.9 * V(x2) - V(x1) = 0.5 + 0.9 * 2.96 - 2 = 1.164.
+    # Critic: e_v = (0.45, 1); w += 0.2 * 1.164 * e_v = (0.10476, 0.2328) -> (1.06476, 2.2328).
+    # Actor: e_pi = (0.36, 0) - 0.5 * x1 = (0.36, -0.5);
+    # theta += 0.1 * 1.164 * e_pi = (0.041904, -0.0582) -> (0.031904, -0.0582).
+    # Then e_v *= 0.45 -> (0.2025, 0.45) and e_pi *= 0.72 -> (0.2592, -0.36).
+    assert ac.step(0.5, x2, truncated=True) is None
+    assert ac.delta == pytest.approx(1.164)
+    np.testing.assert_allclose(ac.critic.w, [1.06476, 2.2328])
+    np.testing.assert_allclose(ac.policy.theta, [[0.031904, -0.0582]])
+    np.testing.assert_allclose(ac.critic.e_v, [0.2025, 0.45])
+    np.testing.assert_allclose(ac.e_pi, [[0.2592, -0.36]])
+    assert ac.rng.uniforms == []
+
+
+def test_next_action_is_drawn_from_the_updated_policy():
+    """Sec. 3.3 step (8) -> (3): a_{t+1} and its eligibility use theta after step (6)."""
+    ac = _btac([0.2, 0.51], m=2)
+    x = np.array([1.0, 0.0])
+    assert ac.start(x) == 0                  # f = 0.5, 0.2 < 0.5 -> y = 1 (action 0)
+    # delta = 10 + V(x) - V(x) = 10: w = 0.1 * 10 * x = (1, 0);
+    # theta = 0.01 * 10 * (1 - 0.5) x = (0.05, 0); e_pi -> 0.9 * 0.5 x = (0.45, 0).
+    # Now f = sigmoid(0.05) = 0.5125 > 0.51 -> action 0 (the old f = 0.5 would give 1).
+    assert ac.step(10.0, x) == 0
+    np.testing.assert_allclose(ac.policy.theta, [[0.05, 0.0]])
+    f = 1.0 / (1.0 + math.exp(-0.05))
+    # Terminal: delta = 0 - V(x) = -1; e_pi = (0.45 + (1 - f), 0);
+    # theta = 0.05 + 0.01 * -1 * (0.45 + 1 - f).
+    assert ac.step(0.0, x, terminated=True) is None
+    assert ac.delta == pytest.approx(-1.0)
+    np.testing.assert_allclose(ac.policy.theta, [[0.05 - 0.01 * (1.45 - f), 0.0]], rtol=1e-12)
+
+
+def test_paper_defaults():
+    ac = ActorCritic(BinaryTreePolicy.ordered(4, 2), 2)
+    assert (ac.gamma, ac.critic.alpha_v, ac.alpha_pi, ac.critic.lambda_v, ac.lambda_pi) == \
+        (1.0, 0.1, 0.01, 0.9, 0.9)
 
 
 def test_hand_computed_flat_actor_critic_update():

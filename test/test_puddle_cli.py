@@ -62,6 +62,7 @@ def test_same_seed_same_bytes_and_jobs_invariant(tmp_path):
     (['--runs', '0'], '--runs'),
     (['--trials', '0'], '--trials'),
     (['--jobs', '0'], '--jobs'),
+    (['--seed', '-1'], '--seed'),
 ])
 def test_bad_option_is_one_line_exit_2(tmp_path, args, needle):
     result = run_btac(*args, '--out', str(tmp_path / 'never'))

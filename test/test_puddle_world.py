@@ -33,6 +33,9 @@ def test_depth_at_segment_centre_gives_minus_41():
 def test_goal_test():
     assert is_goal(1.0, 0.95) and is_goal(0.95, 1.0) and is_goal(1.0, 1.0)
     assert not is_goal(0.9, 0.95) and not is_goal(0.0, 1.0)
+    # The boundary belongs to the goal: 0.95 + 0.95 == 1.9 exactly in float64.
+    assert 0.95 + 0.95 == GOAL_SUM and is_goal(0.95, 0.95)
+    assert not is_goal(0.95, 0.95 - 1e-12)
     assert GOAL_SUM == 1.9
 
 

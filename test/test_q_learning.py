@@ -71,6 +71,34 @@ def test_truncation_bootstraps():
     np.testing.assert_allclose(q.w[1], [2.5, -1.0])
 
 
+def test_discount_gamma():
+    q = QLearning(2, 2, gamma=0.5)
+    q.w[:] = [[1.0, 3.0], [2.0, -1.0]]
+    q.rng = ScriptedRng([0.5])
+    assert q.start(np.array([1.0, 0.0])) == 1
+    # delta = 0 + 0.5 * max(3, -1) - 2 = -0.5; w[1] += 0.5 * -0.5 * (1, 0).
+    assert q.step(0.0, np.array([0.0, 1.0]), truncated=True) is None
+    assert q.delta == pytest.approx(-0.5)
+    np.testing.assert_allclose(q.w[1], [1.75, -1.0])
+
+
+def test_next_action_is_chosen_after_the_update():
+    q = QLearning(2, 1)
+    q.w[:] = [[0.1], [0.0]]
+    q.rng = ScriptedRng([0.5, 0.5])
+    x = np.array([1.0])
+    assert q.start(x) == 0                   # Q(x) = (0.1, 0)
+    # delta = -1 + max(0.1, 0) - 0.1 = -1; w[0] = 0.1 + 0.5 * -1 = -0.4: Q(x) = (-0.4, 0),
+    # so the new weights pick action 1 (the old ones would pick 0).
+    assert q.step(-1.0, x) == 1
+    np.testing.assert_allclose(q.w, [[-0.4], [0.0]])
+
+
+def test_paper_defaults():
+    q = QLearning(4, 2)
+    assert (q.alpha, q.epsilon, q.gamma) == (0.5, 0.1, 1.0)
+
+
 def test_same_seed_same_run_and_state_dict():
     def run(seed):
         q = QLearning(8, 5, rng=seed)

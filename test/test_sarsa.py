@@ -60,6 +60,31 @@ def test_truncation_bootstraps_on_the_next_action():
     assert s.delta == pytest.approx(-3.0)
 
 
+def test_hand_computed_update_with_discount():
+    s = Sarsa(2, 2, alpha=0.1, lambda_=0.8, gamma=0.5)
+    s.w[:] = [[1.0, 3.0], [2.0, -1.0]]
+    s.rng = ScriptedRng([0.5, 0.5])
+    x0, x1 = np.array([1.0, 0.0]), np.array([0.0, 1.0])
+    assert s.start(x0) == 1                               # greedy: Q(x0) = (1, 2)
+    # a1: Q(x1) = (3, -1) -> 0. delta = 0 + 0.5 * Q(x1, 0) - Q(x0, 1) = 1.5 - 2 = -0.5.
+    # e[1] = x0; w += 0.1 * -0.5 * e -> w[1] = (1.95, -1); e *= 0.5 * 0.8 -> e[1] = (0.4, 0).
+    assert s.step(0.0, x1) == 0
+    assert s.delta == pytest.approx(-0.5)
+    np.testing.assert_allclose(s.w, [[1.0, 3.0], [1.95, -1.0]])
+    np.testing.assert_allclose(s.e, [[0.0, 0.0], [0.4, 0.0]])
+    # Terminal: delta = 1 + 0 - Q(x1, 0) = -2; e[0] += x1 -> (0, 1);
+    # w += 0.1 * -2 * e: w[0] = (1, 3 - 0.2) = (1, 2.8), w[1] = (1.95 - 0.08, -1) = (1.87, -1).
+    assert s.step(1.0, x0, terminated=True) is None
+    assert s.delta == pytest.approx(-2.0)
+    np.testing.assert_allclose(s.w, [[1.0, 2.8], [1.87, -1.0]])
+    np.testing.assert_allclose(s.e, [[0.0, 0.4], [0.16, 0.0]])
+
+
+def test_paper_defaults():
+    s = Sarsa(4, 2)
+    assert (s.alpha, s.epsilon, s.lambda_, s.gamma) == (0.1, 0.1, 0.9, 1.0)
+
+
 def test_traces_reset_at_episode_start():
     s = Sarsa(3, 2, rng=0)
     s.start(np.ones(2))

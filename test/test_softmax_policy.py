@@ -71,6 +71,26 @@ def test_sampling_frequencies_match_pi():
     assert chi2 < 5 + 5 * math.sqrt(10), chi2
 
 
+class FixedUniform:
+    """Stands in for a Generator whose random() returns one given value."""
+
+    def __init__(self, u):
+        self.u = u
+
+    def random(self):
+        return self.u
+
+
+def test_inverse_cdf_sampling_convention():
+    # theta = 0, m = 4: cumulative sums (0.25, 0.5, 0.75, 1) are exact; action k is drawn
+    # for u in [c_(k-1), c_k), so a u on a boundary goes to the upper action.
+    p = SoftmaxPolicy(4, 1)
+    x = (np.array([0]), np.array([1.0]))
+    draws = [p.sample_sparse(*x, FixedUniform(u))[0]
+             for u in (0.0, 0.2, 0.25, 0.5, 0.7499, 0.75)]
+    assert draws == [0, 0, 1, 2, 2, 3]
+
+
 def test_sample_returns_the_eligibility_of_its_action():
     p = SoftmaxPolicy(4, 2)
     p.theta[:] = np.random.default_rng(2).normal(size=p.theta.shape)

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from btac_ros.core.tree_policy import BinaryTreePolicy, grid_tree, ordered_tree, points_tree, \
-    sigmoid
+    sigmoid, TreeStructure
 
 N_FEATURES = 4
 
@@ -41,6 +41,32 @@ def test_node_count_and_depth(m):
     assert p.n_nodes == m - 1 == p.theta.shape[0]
     assert p.path_len.max() == math.ceil(math.log2(m))
     assert p.path_len.min() == math.floor(math.log2(m))
+
+
+def _leaf_sets(policy):
+    """Return, per node, the set of actions whose path passes through it."""
+    sets = [set() for _ in range(policy.n_nodes)]
+    for a in range(policy.n_actions):
+        for j in policy.path_nodes[a, :policy.path_len[a]]:
+            sets[j].add(a)
+    return sets
+
+
+@pytest.mark.parametrize('m', [3, 5, 6, 7, 12, 33])
+def test_ordered_tree_groups_neighbouring_actions(m):
+    """Every subtree of the ordered tree holds a run of consecutive actions."""
+    for group in _leaf_sets(BinaryTreePolicy.ordered(m, 1)):
+        assert sorted(group) == list(range(min(group), max(group) + 1))
+
+
+@pytest.mark.parametrize('name', sorted(LAYOUTS))
+def test_every_layout_has_one_node_per_split(name):
+    p = LAYOUTS[name]
+    if name.startswith('factored'):
+        assert p.n_nodes == sum(n - 1 for n in p.shape)
+    else:
+        assert p.n_nodes == p.n_actions - 1
+    assert all(len(group) >= 2 for group in _leaf_sets(p))
 
 
 def test_four_actions_match_eq_4():
@@ -249,6 +275,20 @@ def test_bad_number_of_actions(m):
 def test_bad_layouts(make):
     with pytest.raises(ValueError):
         make()
+
+
+@pytest.mark.parametrize('children, roots', [
+    ([[1, -1], [0, -2]], (0,)),            # cycle 0 -> 1 -> 0
+    ([[0, -1]], (0,)),                     # node is its own child
+    ([[1, -1]], (0,)),                     # child 1 does not exist
+    ([[-1, -2]], (1,)),                    # root 1 does not exist
+    ([[-1, -2], [-1, -2]], (0, 0)),        # one node used as two roots
+])
+def test_malformed_structure_raises(children, roots):
+    structure = TreeStructure(np.array(children, dtype=np.int64), roots, (1,) * len(roots),
+                              (2,) * len(roots))
+    with pytest.raises(ValueError, match='tree'):
+        BinaryTreePolicy(structure, 2)
 
 
 @pytest.mark.parametrize('x', [np.ones(3), np.ones(5), [1.0, np.nan, 0.0, 0.0],

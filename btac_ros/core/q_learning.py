@@ -4,7 +4,8 @@ Update for the transition (s_t, a_t, r_t, s_{t+1}), for all i:
     delta = r_t + gamma max_a Q(s_{t+1}, a) - Q(s_t, a_t)   (max term 0 if terminal)
     w_{a_t i} <- w_{a_t i} + alpha x_i(t) delta
 Defaults are the paper's: alpha = 0.5, epsilon = 0.1, gamma = 1. Weights start
-at 0 (the paper does not say).
+at 0 (the paper does not say). a_{t+1} is chosen after the update, from the new
+weights.
 
 Epsilon-greedy (``epsilon_greedy``): one ``rng.random()``; below epsilon, a
 uniformly random action (``rng.integers(m)``, possibly the greedy one);

@@ -15,14 +15,14 @@ from btac_ros.core.validation import as_rng, check_action, check_features, \
 class SoftmaxPolicy:
     """Boltzmann policy over ``n_actions`` with theta of shape (n_actions, n_features).
 
-    ``sample`` takes one ``rng.random()`` per call (inverse-CDF sampling).
+    ``sample`` takes one ``u = rng.random()`` per call (inverse-CDF sampling):
+    action k for u in [c_(k-1), c_k), c the cumulative sums of Pr.
     """
 
     def __init__(self, n_actions, n_features):
         self.n_actions = check_n_actions(n_actions)
         self.n_features = check_positive_int(n_features, 'n_features')
         self.shape = (self.n_actions,)
-        self.n_rows = self.n_actions
         self.theta = np.zeros((self.n_actions, self.n_features))
         self._rows = np.arange(self.n_actions)
 

@@ -215,14 +215,25 @@ def points_tree(points):
 
 
 def _check_structure(structure):
-    children = structure.children
+    children = np.asarray(structure.children)
+    if children.ndim != 2 or children.shape[1] != 2 \
+            or not np.issubdtype(children.dtype, np.integer):
+        raise ValueError(f'tree children must be an integer array of shape (n, 2), got '
+                         f'{children.dtype} {children.shape}')
     n_nodes = children.shape[0]
+    if not structure.roots or any(not 0 <= r < n_nodes for r in structure.roots) \
+            or (n_nodes and children.max() >= n_nodes):
+        raise ValueError(f'tree roots and children must index nodes 0..{n_nodes - 1}')
     counts = []
+    seen_nodes = set()
     for root in structure.roots:
         seen_leaves = []
-        stack = [root]
+        stack = [int(root)]
         while stack:
             node = stack.pop()
+            if node in seen_nodes:
+                raise ValueError('tree structure has a cycle or shared nodes')
+            seen_nodes.add(node)
             for child in children[node]:
                 if child >= 0:
                     stack.append(int(child))
@@ -259,7 +270,6 @@ class BinaryTreePolicy:
         if self.n_actions != int(np.prod(self.shape)):
             raise ValueError('structure.shape does not match the number of leaves')
         self.n_nodes = structure.children.shape[0]
-        self.n_rows = self.n_nodes
         self.theta = np.zeros((self.n_nodes, self.n_features))
         self._children = [tuple(int(c) for c in row) for row in structure.children]
         self._build_paths(leaves_per_tree)

@@ -78,6 +78,8 @@ def _check(args):
     for name in ('runs', 'trials', 'jobs'):
         if getattr(args, name) < 1:
             raise ValueError(f'--{name} must be >= 1, got {getattr(args, name)}')
+    if args.seed < 0:
+        raise ValueError(f'--seed must be >= 0, got {args.seed}')
     if args.dp_grid < 11:
         raise ValueError(f'--dp-grid must be >= 11, got {args.dp_grid}')
     return algorithms, sorted(actions)

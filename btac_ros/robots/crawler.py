@@ -31,6 +31,8 @@ SOLVER_ITERATIONS = 10
 CONE_FRICTION = 0
 # The wheel integrates the base's motion every 8 physics steps (6 times per 0.2 s period);
 # the heading turns little in 33 ms, so this is as good as every step and cheaper.
+# One stepSimulation call runs these 8 steps (PyBullet's numSubSteps), which saves 7 of 8
+# Python-to-server round trips; each internal step is still 1 / physics_hz.
 ENCODER_SUBSTEPS = 8
 
 _DEFAULT_SERVOS = {
@@ -149,12 +151,17 @@ class CrawlerSim:
         """Reload the floor and the robot from scratch (PyBullet state fully reset)."""
         cid = self._cid
         pb.resetSimulation(physicsClientId=cid)
+        self._body = None
         pb.setGravity(0, 0, -9.81, physicsClientId=cid)
-        pb.setTimeStep(1.0 / self.physics_hz, physicsClientId=cid)
         pb.setPhysicsEngineParameter(numSolverIterations=SOLVER_ITERATIONS,
                                      enableConeFriction=CONE_FRICTION, physicsClientId=cid)
+        self._chunk = None
+        self._set_chunk(ENCODER_SUBSTEPS)
         plane = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=cid)
-        self._floor = pb.createMultiBody(0, plane, physicsClientId=cid)
+        # The floor as a static rigid body, not a zero-link multibody: same contacts, about
+        # 10 % less solver work per step (identical trajectories, measured).
+        self._floor = pb.createMultiBody(0, plane, useMaximalCoordinates=True,
+                                         physicsClientId=cid)
         pb.changeDynamics(self._floor, -1, lateralFriction=FLOOR_FRICTION, physicsClientId=cid)
         try:
             with _quiet_stderr():
@@ -234,8 +241,7 @@ class CrawlerSim:
                                            physicsClientId=cid)
         self._targets = start.copy()
         self._command()
-        for _ in range(int(round(SETTLE_TIME * self.physics_hz))):
-            pb.stepSimulation(physicsClientId=cid)
+        self._physics(int(round(SETTLE_TIME * self.physics_hz)), roll=False)
         self.encoder.reset()
         self._last_xy, self._last_heading = self._pose2d()
         self.sim_time = 0.0
@@ -243,29 +249,25 @@ class CrawlerSim:
 
     def set_targets(self, angles_rad):
         """Command the servos to ``angles_rad`` (float64[2], within :attr:`joint_limits`)."""
+        # Plain floats: numpy's checks on a 2-vector cost more than the two motor commands.
         a = np.asarray(angles_rad, dtype=np.float64)
         if a.shape != (2,):
             raise ValueError(f'angles_rad must have shape (2,), got {a.shape}')
-        if not np.all(np.isfinite(a)):
+        q1, q2 = float(a[0]), float(a[1])
+        if not (math.isfinite(q1) and math.isfinite(q2)):
             raise ValueError(f'angles_rad must be finite, got {a}')
-        low, high = self.joint_limits
-        if np.any(a < low - 1e-9) or np.any(a > high + 1e-9):
-            raise ValueError(f'angles_rad {a} outside the joint limits [{low}, {high}]')
-        self._targets = np.clip(a, low, high)
+        (lo1, lo2), (hi1, hi2) = self.servo.low, self.servo.high
+        if not (lo1 - 1e-9 <= q1 <= hi1 + 1e-9 and lo2 - 1e-9 <= q2 <= hi2 + 1e-9):
+            raise ValueError(f'angles_rad {a} outside the joint limits '
+                             f'[{self.servo.low}, {self.servo.high}]')
+        self._targets = (min(max(q1, lo1), hi1), min(max(q2, lo2), hi2))
         self._command()
 
     def advance(self, n_substeps=1):
         """Run ``n_substeps`` physics steps, rolling the wheel along the body's heading."""
         if int(n_substeps) != n_substeps or n_substeps < 0:
             raise ValueError(f'n_substeps must be an int >= 0, got {n_substeps!r}')
-        cid = self._cid
-        left = int(n_substeps)
-        while left > 0:
-            chunk = min(left, ENCODER_SUBSTEPS)
-            for _ in range(chunk):
-                pb.stepSimulation(physicsClientId=cid)
-            left -= chunk
-            self._roll_wheel()
+        self._physics(int(n_substeps), roll=True)
         self.sim_time += n_substeps / self.physics_hz
         if self.gui:
             # Real time for a person watching: wait until the wall clock catches up.
@@ -317,11 +319,35 @@ class CrawlerSim:
     # -- internals ----------------------------------------------------------------------
     def _command(self):
         """Send the position targets to the two servo motors (speed and torque limited)."""
+        # PyBullet caps a motor's impulse per internal step at force * (the time step set by
+        # setTimeStep), here chunk / physics_hz: dividing by the chunk keeps the cap at
+        # max_torque / physics_hz, i.e. the torque limit at max_torque (tested against one
+        # stepSimulation per physics step).
+        force = self.servo.max_torque / self._chunk
         for j, q in zip(self._joints, self._targets):
             pb.setJointMotorControl2(self._body, j, pb.POSITION_CONTROL, targetPosition=q,
-                                     force=self.servo.max_torque,
-                                     maxVelocity=self.servo.max_speed,
+                                     force=force, maxVelocity=self.servo.max_speed,
                                      physicsClientId=self._cid)
+
+    def _set_chunk(self, n):
+        """Make one stepSimulation call run ``n`` internal steps of 1 / physics_hz each."""
+        if n != self._chunk:
+            self._chunk = n
+            pb.setTimeStep(n / self.physics_hz, physicsClientId=self._cid)
+            pb.setPhysicsEngineParameter(numSubSteps=n, physicsClientId=self._cid)
+            if self._body is not None:
+                self._command()
+
+    def _physics(self, n, roll):
+        """Run ``n`` physics steps in chunks of ENCODER_SUBSTEPS, rolling the wheel after each."""
+        cid = self._cid
+        while n > 0:
+            chunk = min(n, ENCODER_SUBSTEPS)
+            self._set_chunk(chunk)
+            pb.stepSimulation(physicsClientId=cid)
+            n -= chunk
+            if roll:
+                self._roll_wheel()
 
     def _roll_wheel(self):
         """Roll the wheel by the base's displacement along its mean heading since last call."""

@@ -11,9 +11,9 @@ Random numbers
 --------------
 With empty ``u_agent``/``u_env``/``z_env`` arrays the kernels draw from a
 splitmix64 generator whose 64-bit state starts at the run's ``seed``, so a run
-depends only on its seed (not on the thread or process it runs on). Move noise
-is then Box-Muller. With non-empty arrays ("replay") they consume those
-streams instead, in the reference's order: ``u_agent`` for every uniform the
+depends only on its seed (not on the thread or process it runs on); move noise
+then comes from Marsaglia's polar method. With non-empty arrays ("replay") they
+consume those streams instead, in the reference's order: ``u_agent`` for every uniform the
 learner draws, ``u_env`` for start states (pairs x, y), ``z_env`` for
 standard-normal move noise (pairs x, y). The equivalence tests feed the same
 streams to the reference classes.
@@ -55,10 +55,12 @@ the cancellation in S E - H to a factor ~1e3 of rounding and keeps c^-t finite.
 A fold visits only the "live" entries (E != 0); at a fold, entries whose
 decayed trace |c^t E| is below ``prune`` (default 1e-20, 0 keeps all) are
 dropped. Such an entry would have changed its weight by less than
-alpha * |delta| * 1e-20 / (1 - c) over the rest of the episode, below the
-rounding of the dense update; dropping them keeps a fold's work proportional
-to the entries touched in the last few hundred steps, hence O(log m) per step
-for the tree. Everything else is exact up to floating-point rounding.
+alpha * |delta| * 1e-20 / (1 - c) over the rest of the episode (4e-18 for
+alpha = 0.1, |delta| = 400, c = 0.9); dropping them keeps a fold's work
+proportional to the entries touched in the last few hundred steps, hence
+O(log m) per step for the tree. This is the only approximation (``prune = 0``
+turns it off; a test checks that the costs do not change); everything else is
+exact up to floating-point rounding.
 
 The state of one deferred trace is a tuple of arrays: the parameters w_0
 float64[P], E float64[P], H float64[P], live int64[P + 1] (live[p] = 1 when E[p]
@@ -101,12 +103,29 @@ def segment_distance(px, py, x0, y0, x1, y1):
     return math.hypot(px - (x0 + t * dx), py - (y0 + t * dy))
 
 
+def _bounds(x0, y0, x1, y1):
+    r = PUDDLE_RADIUS
+    return min(x0, x1) - r, max(x0, x1) + r, min(y0, y1) - r, max(y0, y1) + r
+
+
+# Bounding boxes of the capsules: outside them the depth is exactly 0.
+_B0 = _bounds(*PUDDLES[0])
+_B1 = _bounds(*PUDDLES[1])
+
+
+@njit(**JIT)
+def _capsule_depth(x, y, x0, y0, x1, y1, box):
+    """max(0, PUDDLE_RADIUS - distance to the segment); 0 at once outside the bounding box."""
+    if x < box[0] or x > box[1] or y < box[2] or y > box[3]:
+        return 0.0
+    return max(0.0, PUDDLE_RADIUS - segment_distance(x, y, x0, y0, x1, y1))
+
+
 @njit(**JIT)
 def puddle_depth(x, y):
     """Sum over the two puddles of max(0, PUDDLE_RADIUS - distance to its axis)."""
-    d0 = PUDDLE_RADIUS - segment_distance(x, y, _P0X0, _P0Y0, _P0X1, _P0Y1)
-    d1 = PUDDLE_RADIUS - segment_distance(x, y, _P1X0, _P1Y0, _P1X1, _P1Y1)
-    return max(0.0, d0) + max(0.0, d1)
+    return (_capsule_depth(x, y, _P0X0, _P0Y0, _P0X1, _P0Y1, _B0)
+            + _capsule_depth(x, y, _P1X0, _P1Y0, _P1X1, _P1Y1, _B1))
 
 
 @njit(**JIT)
@@ -157,10 +176,14 @@ def next_uniform(rng):
 
 @njit(**JIT)
 def next_normal_pair(rng):
-    """Return two independent standard normals (Box-Muller on two uniforms)."""
-    radius = math.sqrt(-2.0 * math.log(1.0 - next_uniform(rng)))
-    angle = 2.0 * math.pi * next_uniform(rng)
-    return radius * math.cos(angle), radius * math.sin(angle)
+    """Return two independent standard normals (Marsaglia's polar method)."""
+    while True:
+        u = 2.0 * next_uniform(rng) - 1.0
+        v = 2.0 * next_uniform(rng) - 1.0
+        s = u * u + v * v
+        if 0.0 < s < 1.0:
+            f = math.sqrt(-2.0 * math.log(s) / s)
+            return u * f, v * f
 
 
 @njit(**JIT)

@@ -8,7 +8,7 @@ of the task split and of ``jobs``: the same seed gives the same costs, bit for
 bit, with 1 or 8 threads. Tasks are chunks of runs of one (algorithm, m); the
 kernels release the GIL, so threads run them in parallel.
 """
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import as_completed, ThreadPoolExecutor
 from dataclasses import dataclass
 import math
 
@@ -179,7 +179,7 @@ def run_sweep(algorithms, actions, n_runs, n_trials, seed, jobs=1, settings=Sett
         with ThreadPoolExecutor(max_workers=jobs) as pool:
             futures = [pool.submit(_run_chunk, *task, n_trials, seed, settings)
                        for task in tasks]
-            for future in futures:
+            for future in as_completed(futures):
                 collect(future.result())
     return SweepResult(costs, steps)
 

@@ -18,10 +18,10 @@
       <inertia ixx="3.9e-4" iyy="9.1e-4" izz="1.2e-3" ixy="0" ixz="0" iyz="0"/>
     </inertial>
     <visual><geometry><box size="0.16 0.10 0.04"/></geometry><material name="grey"/></visual>
-    <!-- Skids (friction 0.15): the only parts of the body below its box. -->
+    <!-- Skids (friction 0.15): the body's only collision shapes. The box itself never reaches
+         the floor (checked over gait and random runs), so it has no collision shape. -->
     <collision><origin xyz="-0.07 0 -0.023"/><geometry><box size="0.02 0.09 0.006"/></geometry></collision>
     <collision><origin xyz="0.06 0 -0.023"/><geometry><box size="0.02 0.09 0.006"/></geometry></collision>
-    <collision><geometry><box size="0.16 0.10 0.04"/></geometry></collision>
   </link>
 
   <link name="upper_arm">

@@ -1,7 +1,7 @@
 <?xml version="1.0"?>
 <!-- Robot B (paper Fig. 13): two boxes joined by an actuated joint pair that bends and
      twists the body. Frame: x forward, y left, z up (REP-103); metres, kilograms, radians.
-     The rear box stands on four pads (friction 0.4). The front box stands on a rubber pad at
+     The rear box stands on four ball feet (friction 0.4). The front box stands on a rubber pad at
      its nose (friction 1.0) and two side skids (friction 0.1) 2 mm higher. Untwisted, the
      nose pad grips; twisted either way, the front box rolls onto a skid and slides. Bending
      up while untwisted pulls the rear box forward; straightening while twisted pushes the
@@ -19,11 +19,13 @@
       <inertia ixx="1.9e-4" iyy="2.3e-4" izz="3.9e-4" ixy="0" ixz="0" iyz="0"/>
     </inertial>
     <visual><geometry><box size="0.10 0.09 0.03"/></geometry><material name="grey"/></visual>
-    <collision><geometry><box size="0.10 0.09 0.03"/></geometry></collision>
-    <collision><origin xyz="-0.04 0.035 -0.017"/><geometry><box size="0.015 0.015 0.004"/></geometry></collision>
-    <collision><origin xyz="-0.04 -0.035 -0.017"/><geometry><box size="0.015 0.015 0.004"/></geometry></collision>
-    <collision><origin xyz="0.04 0.035 -0.017"/><geometry><box size="0.015 0.015 0.004"/></geometry></collision>
-    <collision><origin xyz="0.04 -0.035 -0.017"/><geometry><box size="0.015 0.015 0.004"/></geometry></collision>
+    <!-- Only the parts that touch the floor collide (the boxes never reach it: checked over
+         gait and random runs). Four ball feet r = 4 mm, 4 mm below the box: one contact
+         point each, where a flat pad gives up to four. -->
+    <collision><origin xyz="-0.04 0.035 -0.015"/><geometry><sphere radius="0.004"/></geometry></collision>
+    <collision><origin xyz="-0.04 -0.035 -0.015"/><geometry><sphere radius="0.004"/></geometry></collision>
+    <collision><origin xyz="0.04 0.035 -0.015"/><geometry><sphere radius="0.004"/></geometry></collision>
+    <collision><origin xyz="0.04 -0.035 -0.015"/><geometry><sphere radius="0.004"/></geometry></collision>
   </link>
 
   <link name="hinge">
@@ -42,7 +44,6 @@
       <inertia ixx="6e-5" iyy="1.1e-4" izz="1.6e-4" ixy="0" ixz="0" iyz="0"/>
     </inertial>
     <visual><origin xyz="0.055 0 0"/><geometry><box size="0.10 0.07 0.03"/></geometry><material name="blue"/></visual>
-    <collision><origin xyz="0.055 0 0"/><geometry><box size="0.10 0.07 0.03"/></geometry></collision>
     <!-- Side skids (friction 0.1). -->
     <collision><origin xyz="0.055 0.03 -0.017"/><geometry><box size="0.09 0.01 0.004"/></geometry></collision>
     <collision><origin xyz="0.055 -0.03 -0.017"/><geometry><box size="0.09 0.01 0.004"/></geometry></collision>

@@ -6,7 +6,8 @@ Usage::
     python benchmarks/bench_robot.py --sweep    # also run the default `btac robot` sweep
 
 Prints wall and CPU time per control step (physics: 48 substeps at 240 Hz) for each robot,
-per learner step for BTAC and flat AC, and the simulated steps per second. The 3-minute
+through the Gymnasium env and for the physics alone (``CrawlerSim.step_period``), per learner
+step for BTAC and flat AC, and the simulated steps per second. The 3-minute
 budget of the default sweep (2 robots x 2 algorithms x 20 seeds x 3000 steps, 2 jobs) is
 checked against the measured CPU cost and, with --sweep, against the measured wall time. On
 a shared machine wall times include waiting for the CPU; the load average is printed.
@@ -36,6 +37,21 @@ def time_env(robot, steps):
     return wall / steps, cpu / steps
 
 
+def time_physics(robot, steps):
+    """Return the CPU s per control step of ``CrawlerSim.step_period`` (random targets)."""
+    env = CrawlerEnv(robot)
+    sim = env.sim
+    sim.reset(seed=1)
+    angles = sim.position_angles
+    index = np.random.default_rng(1).integers(0, 8, (steps, 2))
+    cpu = time.process_time()
+    for i in index:
+        sim.step_period(angles[(0, 1), i])
+    cpu = time.process_time() - cpu
+    env.close()
+    return cpu / steps
+
+
 def time_learner(algorithm, steps):
     """Return (wall s, cpu s) per learner step (TD update + action choice)."""
     agent, coder = robot_cli.make_learner(algorithm, np.random.default_rng(0))
@@ -60,8 +76,9 @@ def main():
     for robot in robot_cli.ROBOTS:
         wall, cpu = time_env(robot, args.steps)
         cpu_env[robot] = cpu
+        physics = time_physics(robot, args.steps)
         print(f'robot {robot}: env step {wall * 1e3:.2f} ms wall, {cpu * 1e3:.2f} ms CPU '
-              f'({1 / wall:.0f} simulated steps/s wall)')
+              f'({1 / wall:.0f} simulated steps/s wall); physics alone {physics * 1e3:.2f} ms CPU')
     cpu_learn = {}
     for algorithm in robot_cli.ALGORITHMS:
         wall, cpu = time_learner(algorithm, 5 * args.steps)

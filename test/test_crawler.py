@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from btac_ros.robots.crawler import CrawlerSim, default_urdf, ServoConfig
+from btac_ros.robots.crawler import CrawlerSim, default_urdf, pb, ServoConfig
 from btac_ros.robots.encoder import WheelEncoder
 from btac_ros.robots.gaits import gait, gait_action, run_gait
 
@@ -79,6 +79,28 @@ def test_bad_targets(sims):
         sim.advance(-1)
     with pytest.raises(ValueError, match='indices'):
         sim.reset(start_index=(0, 8))
+
+
+def test_chunked_stepping_equals_one_call_per_physics_step():
+    # advance() runs 8 physics steps per stepSimulation call; a servo too weak for its speed
+    # limit makes the torque cap matter, and it must be the same as with single steps.
+    weak = ServoConfig(low=(-0.5, -0.5), high=(0.5, 0.5), max_speed=2.5, max_torque=0.05)
+    with CrawlerSim('a', servo=weak) as fast, CrawlerSim('a', servo=weak) as ref:
+        fast.reset(start_index=(0, 0))
+        ref.reset(start_index=(0, 0))
+        cid = ref._cid
+        pb.setTimeStep(1 / 240, physicsClientId=cid)
+        pb.setPhysicsEngineParameter(numSubSteps=0, physicsClientId=cid)
+        for k in (7, 2, 6):
+            q = fast.position_angles[:, k]
+            fast.step_period(q)
+            for j, q_j in zip(ref._joints, q):
+                pb.setJointMotorControl2(ref._body, j, pb.POSITION_CONTROL, targetPosition=q_j,
+                                         force=0.05, maxVelocity=2.5, physicsClientId=cid)
+            for _ in range(48):
+                pb.stepSimulation(physicsClientId=cid)
+            np.testing.assert_allclose(fast.joint_positions(), ref.joint_positions(), atol=1e-9)
+            np.testing.assert_allclose(fast.base_pose()[0], ref.base_pose()[0], atol=1e-9)
 
 
 def _random_run(sim, seed, steps):

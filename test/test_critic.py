@@ -20,6 +20,11 @@ def test_trace_rules():
     w = np.ones(3)
     apply_update(w, 0.1, -2.0, e)
     np.testing.assert_allclose(w, [1 - 0.12, 1 - 0.16, 1 - 0.26])
+    # With a scratch buffer the result is bit-identical and only w changes.
+    w2, scratch = np.ones(3), np.empty(3)
+    apply_update(w2, 0.1, -2.0, e, scratch)
+    np.testing.assert_array_equal(w2, w)
+    np.testing.assert_allclose(e, [0.6, 0.8, 1.3])
 
 
 def test_hand_computed_td_lambda_updates():

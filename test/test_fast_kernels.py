@@ -87,6 +87,8 @@ def run_reference(agent, m, n_trials, max_steps, u_agent, u_env, z_env):
 # exercised too (early episodes run into the cap).
 N_TRIALS = 4
 MAX_STEPS = 150
+# Unused in replay mode; np.uint64 as in the sweep, so each kernel compiles only once.
+SEED = np.uint64(0)
 
 
 @pytest.mark.parametrize('m,layout', [(4, 'ordered'), (7, 'ordered'), (8, 'random'),
@@ -100,7 +102,7 @@ def test_tree_actor_critic_matches_reference(m, layout):
     w = np.zeros(N)
     theta = np.zeros((m - 1) * N)
     costs = np.zeros(N_TRIALS)
-    kernels.run_actor_critic(True, m, structure.children.astype(np.int64), 0, N_TRIALS, 1.0,
+    kernels.run_actor_critic(True, m, structure.children.astype(np.int64), SEED, N_TRIALS, 1.0,
                              0.1, 0.01, 0.9, 0.9, MAX_STEPS, kernels.DEFAULT_PRUNE, GRIDS,
                              OFFSETS, VALUES, w, theta, costs, u_agent, u_env, z_env)
     np.testing.assert_allclose(costs, ref_costs, rtol=1e-9)
@@ -118,7 +120,7 @@ def test_flat_actor_critic_matches_reference(m):
     w = np.zeros(N)
     theta = np.zeros(m * N)
     costs = np.zeros(N_TRIALS)
-    kernels.run_actor_critic(False, m, np.zeros((1, 2), np.int64), 0, N_TRIALS, 1.0, 0.1,
+    kernels.run_actor_critic(False, m, np.zeros((1, 2), np.int64), SEED, N_TRIALS, 1.0, 0.1,
                              0.01, 0.9, 0.9, MAX_STEPS, kernels.DEFAULT_PRUNE, GRIDS, OFFSETS,
                              VALUES, w, theta, costs, u_agent, u_env, z_env)
     np.testing.assert_allclose(costs, ref_costs, rtol=1e-9)
@@ -133,7 +135,7 @@ def test_q_learning_matches_reference(m):
     ref_costs = run_reference(agent, m, N_TRIALS, MAX_STEPS, u_agent, u_env, z_env)
     w = np.zeros(m * N)
     costs = np.zeros(N_TRIALS)
-    kernels.run_q_learning(m, 0, N_TRIALS, 1.0, 0.5, 0.1, MAX_STEPS, GRIDS, OFFSETS, VALUES,
+    kernels.run_q_learning(m, SEED, N_TRIALS, 1.0, 0.5, 0.1, MAX_STEPS, GRIDS, OFFSETS, VALUES,
                            w, costs, u_agent, u_env, z_env)
     np.testing.assert_allclose(costs, ref_costs, rtol=1e-9)
     np.testing.assert_allclose(w.reshape(N, m).T, agent.w, rtol=1e-9, atol=1e-11)
@@ -146,7 +148,7 @@ def test_sarsa_matches_reference(m):
     ref_costs = run_reference(agent, m, N_TRIALS, MAX_STEPS, u_agent, u_env, z_env)
     w = np.zeros(m * N)
     costs = np.zeros(N_TRIALS)
-    kernels.run_sarsa(m, 0, N_TRIALS, 1.0, 0.1, 0.1, 0.9, MAX_STEPS, kernels.DEFAULT_PRUNE,
+    kernels.run_sarsa(m, SEED, N_TRIALS, 1.0, 0.1, 0.1, 0.9, MAX_STEPS, kernels.DEFAULT_PRUNE,
                       GRIDS, OFFSETS, VALUES, w, costs, u_agent, u_env, z_env)
     np.testing.assert_allclose(costs, ref_costs, rtol=1e-9)
     np.testing.assert_allclose(w.reshape(N, m).T, agent.w, rtol=1e-9, atol=1e-11)

@@ -36,6 +36,14 @@ def test_btac_tree_alternates_joint1_joint2():
     assert agent.gamma == 0.9 and agent.alpha_pi == 0.1
 
 
+def test_sweep_starts_the_longest_tasks_first():
+    tasks = [('a', 'gait', 0, 100), ('a', 'btac', 0, 100), ('b', 'btac', 0, 100),
+             ('b', 'flat', 0, 100), ('a', 'btac', 0, 300)]
+    ranked = sorted(tasks, key=robot_cli.task_cost, reverse=True)
+    assert ranked[:2] == [('a', 'btac', 0, 300), ('b', 'flat', 0, 100)]
+    assert ranked[-1] == ('a', 'gait', 0, 100)
+
+
 def test_trailing_speed_and_first_crossing():
     curve = np.concatenate([np.zeros(300), np.arange(1, 301) * 2.0])  # 0, then 2 per step
     speed = robot_cli.trailing_speed(curve, window=200)

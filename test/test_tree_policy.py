@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from btac_ros.core.tree_policy import BinaryTreePolicy, grid_tree, ordered_tree, points_tree, \
-    sigmoid, TreeStructure
+    sigmoid, sigmoid_array, TreeStructure
 
 N_FEATURES = 4
 
@@ -43,6 +43,16 @@ def test_node_count_and_depth(m):
     assert p.path_len.min() == math.floor(math.log2(m))
 
 
+def test_sigmoid_eq_8_and_no_overflow():
+    for z in (-3.0, -0.5, 0.0, 0.7, 4.0):
+        assert sigmoid(z) == pytest.approx(1.0 / (1.0 + math.exp(-z)), rel=1e-15)
+    np.testing.assert_allclose(sigmoid_array(np.array([-3.0, 0.0, 4.0])),
+                               [1 / (1 + math.exp(3.0)), 0.5, 1 / (1 + math.exp(-4.0))],
+                               rtol=1e-15)
+    assert sigmoid(-800.0) == 0.0 and sigmoid(800.0) == 1.0
+    np.testing.assert_array_equal(sigmoid_array(np.array([-800.0, 800.0])), [0.0, 1.0])
+
+
 def _leaf_sets(policy):
     """Return, per node, the set of actions whose path passes through it."""
     sets = [set() for _ in range(policy.n_nodes)]
@@ -72,7 +82,7 @@ def test_every_layout_has_one_node_per_split(name):
 def test_four_actions_match_eq_4():
     p = BinaryTreePolicy.ordered(4, 1)
     p.theta[:, 0] = [0.3, -1.2, 2.0]
-    f1, f2, f3 = (sigmoid(z) for z in (0.3, -1.2, 2.0))
+    f1, f2, f3 = (1.0 / (1.0 + math.exp(-z)) for z in (0.3, -1.2, 2.0))   # eq. (8)
     np.testing.assert_allclose(p.probs([1.0]), [f1 * f2, f1 * (1 - f2), (1 - f1) * f3,
                                                 (1 - f1) * (1 - f3)], rtol=1e-14)
 
@@ -234,7 +244,7 @@ def test_points_layout_halves_the_widest_dimension():
 def test_labels_and_random_permutation():
     p = BinaryTreePolicy.from_labels([2, 0, 1, 3], 1)
     p.theta[:, 0] = [0.4, 0.9, -0.3]
-    f1, f2 = sigmoid(0.4), sigmoid(0.9)
+    f1, f2 = 1.0 / (1.0 + math.exp(-0.4)), 1.0 / (1.0 + math.exp(-0.9))
     assert p.probs([1.0])[2] == pytest.approx(f1 * f2)      # leaf 0 carries action 2
     assert p.probs([1.0])[0] == pytest.approx(f1 * (1 - f2))
     a = BinaryTreePolicy.random(32, 1, np.random.default_rng(9)).structure.children

@@ -14,7 +14,7 @@ One step, for the transition s_t --a_t--> (r_t, s_{t+1}) (sec. 3.3):
 (7) e_v <- gamma lambda_v e_v;  e_pi <- gamma lambda_pi e_pi.
 
 Traces are reset to 0 at ``start``. A truncated episode bootstraps on
-V(s_{t+1}) and then ends. Weights w and theta start at 0 (the paper does not
+V(s_{t+1}) and then ends (an addition: the paper's episodes end only at the goal). Weights w and theta start at 0 (the paper does not
 say). Accumulation touches only the rows on the path and the active features;
 the parameter step and the trace decay are dense array operations.
 """
@@ -61,6 +61,7 @@ class ActorCritic:
         self.alpha_pi = check_rate(alpha_pi, 'alpha_pi')
         self.lambda_pi = check_rate(lambda_pi, 'lambda_pi', 0.0, 1.0)
         self.e_pi = np.zeros_like(policy.theta)
+        self._scratch = np.empty_like(policy.theta)
         self.rng = as_rng(rng)
         self.learning = True
         self.delta = 0.0
@@ -99,7 +100,7 @@ class ActorCritic:
             critic.update(delta, idx, val)
             rows, coef = self._elig
             accumulate_actor_trace(self.e_pi, rows, coef, idx, val)
-            apply_update(self.policy.theta, self.alpha_pi, delta, self.e_pi)
+            apply_update(self.policy.theta, self.alpha_pi, delta, self.e_pi, self._scratch)
             decay_trace(self.e_pi, self.gamma, self.lambda_pi)
         if terminated or truncated:
             self._x = None

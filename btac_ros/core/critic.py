@@ -26,9 +26,13 @@ def accumulate_trace(e_v, idx, val):
     e_v[idx] += val
 
 
-def apply_update(param, alpha, delta, trace):
-    """Gradient step of Fig. 3 steps (3)/(4): param <- param + alpha * delta * trace, in place."""
-    param += (alpha * delta) * trace
+def apply_update(param, alpha, delta, trace, scratch=None):
+    """Gradient step of Fig. 3 steps (3)/(4): param <- param + alpha * delta * trace, in place.
+
+    ``scratch`` (optional, shaped like ``param``) receives alpha * delta * trace,
+    saving an allocation per step.
+    """
+    param += np.multiply(trace, alpha * delta, out=scratch)
 
 
 def decay_trace(trace, gamma, lam):
@@ -46,6 +50,7 @@ class LinearCritic:
         self.lambda_v = check_rate(lambda_v, 'lambda_v', 0.0, 1.0)
         self.w = np.zeros(self.n_features)
         self.e_v = np.zeros(self.n_features)
+        self._scratch = np.empty(self.n_features)
 
     def value_sparse(self, idx, val):
         """Return V(s) = w . x for checked sparse x (eq. 7)."""
@@ -65,5 +70,5 @@ class LinearCritic:
         e_v <- x_t + e_v;  w <- w + alpha_v * delta * e_v;  e_v <- gamma * lambda_v * e_v.
         """
         accumulate_trace(self.e_v, idx, val)
-        apply_update(self.w, self.alpha_v, delta, self.e_v)
+        apply_update(self.w, self.alpha_v, delta, self.e_v, self._scratch)
         decay_trace(self.e_v, self.gamma, self.lambda_v)

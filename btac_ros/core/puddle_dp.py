@@ -34,6 +34,9 @@ from btac_ros.core.fast.kernels import (
 
 DEFAULT_GRID = 201
 CACHE_VERSION = 1
+# numba's on-disk cache of the functions below is keyed on this file only: after
+# editing the kernels they call (``btac_ros.core.fast.kernels``), delete this
+# module's entries in __pycache__ (*.nbi, *.nbc) and bump CACHE_VERSION.
 
 
 @njit(cache=True, nogil=True)

@@ -10,7 +10,8 @@ weights.
 Epsilon-greedy (``epsilon_greedy``): one ``rng.random()``; below epsilon, a
 uniformly random action (``rng.integers(m)``, possibly the greedy one);
 otherwise the greedy action, ties broken uniformly at random
-(``rng.integers(number of ties)`` when there is more than one).
+(``rng.integers(number of ties)`` when there is more than one; the paper does
+not say how ties are broken).
 """
 import numpy as np
 

@@ -39,6 +39,7 @@ class Sarsa:
         self.gamma = check_rate(gamma, 'gamma', 0.0, 1.0)
         self.w = np.zeros((self.n_actions, self.n_features))
         self.e = np.zeros_like(self.w)
+        self._scratch = np.empty_like(self.w)
         self.rng = as_rng(rng)
         self.learning = True
         self.delta = 0.0
@@ -73,7 +74,7 @@ class Sarsa:
             q_next = 0.0 if terminated else float(self.w[next_action, idx1] @ val1)
             self.delta = delta = td_error(r, q, q_next, self.gamma)
             accumulate_q_trace(self.e, a, idx, val)
-            apply_update(self.w, self.alpha, delta, self.e)
+            apply_update(self.w, self.alpha, delta, self.e, self._scratch)
             decay_trace(self.e, self.gamma, self.lambda_)
         if terminated or truncated:
             self._x = None

@@ -394,10 +394,9 @@ class BinaryTreePolicy:
         for root, stride, depth in zip(self.structure.roots, self.structure.strides,
                                        self._tree_depths):
             node = root
-            uniforms = iter(rng.random(depth).tolist())
-            while True:
-                f_j = sigmoid(float(theta[node].take(idx).dot(val)))
-                y_j = 1 if next(uniforms) < f_j else 0
+            for u in rng.random(depth).tolist():
+                f_j = sigmoid(theta[node].take(idx).dot(val))
+                y_j = 1 if u < f_j else 0
                 rows.append(node)
                 coef.append(y_j - f_j)
                 child = children[node][y_j]

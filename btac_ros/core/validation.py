@@ -13,6 +13,7 @@ buffers), which every learner uses internally.
 """
 import math
 import numbers
+import operator
 
 import numpy as np
 
@@ -92,7 +93,7 @@ def check_features(x, n_features, name='x'):
         if idx.size <= _SMALL:
             # Plain Python is cheaper than numpy calls on a handful of entries.
             il = idx.tolist()
-            increasing = all(a < b for a, b in zip(il, il[1:]))
+            increasing = all(map(operator.lt, il, il[1:]))
             in_range = not il or (il[0] >= 0 and il[-1] < n_features)
             finite = all(map(math.isfinite, val.tolist()))
         else:

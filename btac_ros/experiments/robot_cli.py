@@ -18,7 +18,9 @@ Outputs in ``--out``: ``distance.csv`` (robot,algorithm,seed,step,distance_cm; a
 hand-written reference), ``distance.png``, and a summary on stdout.
 """
 from concurrent.futures import ProcessPoolExecutor
+import contextlib
 import csv
+import multiprocessing
 import os
 import pathlib
 import sys
@@ -36,6 +38,11 @@ SPEED_WINDOW = 200  # steps of the trailing window that defines "gait speed at s
 LAST = 1000  # the summary's "distance over the last 1000 steps"
 POSITIONS = 8
 CM_PER_PULSE = WheelEncoder().metres_per_pulse * 100.0  # 0.0471 cm
+# Rough CPU ms per step (benchmarks/bench_robot.py), only to start the longest tasks first.
+STEP_COST_MS = {'a': 1.25, 'b': 1.45, 'btac': 0.07, 'flat': 0.085, 'random': 0.0, 'gait': 0.0}
+# Worker processes run one single-threaded simulation each: BLAS thread pools on 2-vectors
+# only spin and steal the other core.
+WORKER_ENV = {'OMP_NUM_THREADS': '1', 'OPENBLAS_NUM_THREADS': '1', 'MKL_NUM_THREADS': '1'}
 
 
 def add_arguments(parser):
@@ -148,14 +155,44 @@ def run_task(task):
     return task, run_learner(env, algorithm, seed, steps)
 
 
+def task_cost(task):
+    """Return the estimated CPU cost (ms) of one (robot, algorithm, seed, steps) task."""
+    robot, algorithm, _, steps = task
+    return steps * (STEP_COST_MS[robot] + STEP_COST_MS[algorithm])
+
+
+@contextlib.contextmanager
+def _environ(values):
+    """Set the environment variables ``values`` inside the block, then restore them."""
+    saved = {k: os.environ.get(k) for k in values}
+    os.environ.update(values)
+    try:
+        yield
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
 def run_sweep(robots, algorithms, seeds, steps, jobs):
-    """Run every task, ``jobs`` worker processes (1 = in this process); return {task: curve}."""
+    """Run every task, ``jobs`` worker processes (1 = in this process); return {task: curve}.
+
+    Tasks start longest first, so the workers finish together. Workers are fresh ('spawn')
+    processes with single-threaded BLAS (:data:`WORKER_ENV`); each run is seeded by its task,
+    so the result does not depend on the process layout.
+    """
     tasks = [(r, 'gait', 0, steps) for r in robots]
     tasks += [(r, a, s, steps) for s in seeds for r in robots for a in algorithms]
+    tasks.sort(key=task_cost, reverse=True)  # stable: equal costs keep their order
     if jobs == 1:
         return dict(map(run_task, tasks))
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        return dict(pool.map(run_task, tasks, chunksize=1))
+    with ProcessPoolExecutor(max_workers=jobs,
+                             mp_context=multiprocessing.get_context('spawn')) as pool:
+        with _environ(WORKER_ENV):  # the workers start (and read it) while map submits
+            curves = pool.map(run_task, tasks, chunksize=1)
+        return dict(curves)
 
 
 def trailing_speed(curve, window=SPEED_WINDOW):

@@ -75,6 +75,17 @@ def wait_for(cond, timeout, spin=None, what='condition'):
             time.sleep(0.05)
 
 
+def matched(*endpoints):
+    """Return True when every publisher sees a subscription and every subscription a publisher.
+
+    Discovery is not symmetric: a publisher may already count a subscription whose side has
+    not yet matched it, and a best-effort reader drops what arrives before that. Tests wait
+    for both ends before their first message.
+    """
+    return all(e.get_subscription_count() if hasattr(e, 'get_subscription_count')
+               else e.get_publisher_count() for e in endpoints)
+
+
 class InProcess:
     """An rclpy context of its own (fresh domain) with an executor over some nodes."""
 
@@ -103,6 +114,10 @@ class InProcess:
         end = time.monotonic() + seconds
         while time.monotonic() < end:
             self.spin()
+
+    def wait_matched(self, *endpoints, timeout=10.0):
+        """Spin until :func:`matched` holds for ``endpoints``."""
+        wait_for(lambda: matched(*endpoints), timeout, self.spin, 'topic discovery')
 
     def call(self, client, request, timeout=10.0):
         wait_for(lambda: client.service_is_ready(), timeout, self.spin, 'service')

@@ -27,12 +27,13 @@ def graph():
         g.commands, g.diags = [], []
         g.pub_js = sim.create_publisher(JointState, 'joint_states', RELIABLE_QOS)
         g.pub_enc = sim.create_publisher(Int32, 'wheel_encoder', RELIABLE_QOS)
-        sim.create_subscription(Float64MultiArray, 'forward_position_controller/commands',
-                                g.commands.append, RELIABLE_QOS)
+        sub_cmd = sim.create_subscription(Float64MultiArray,
+                                          'forward_position_controller/commands',
+                                          g.commands.append, RELIABLE_QOS)
         sim.create_subscription(DiagnosticArray, '/diagnostics', g.diags.append, 10)
         g.JointState, g.Int32 = JointState, Int32
-        wait_for(lambda: g.pub_js.get_subscription_count() and g.pub_enc
-                 .get_subscription_count(), 10, g.spin, 'learner subscriptions')
+        g.wait_matched(g.pub_js, g.pub_enc, sub_cmd, learner.sub_js, learner.sub_enc,
+                       learner.pub_cmd)
         yield g
     finally:
         g.close()

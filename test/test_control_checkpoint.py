@@ -73,3 +73,13 @@ def test_object_arrays_are_not_loaded(tmp_path):
              rng_state=np.array(json.dumps({})), **{'param/w': np.array([{}], dtype=object)})
     with pytest.raises(ck.CheckpointError, match='unreadable'):
         ck.load_checkpoint(path, config_hash='abc', shapes={'w': (1,)})
+
+
+def test_stale_temporaries_of_a_killed_writer_are_removed(tmp_path):
+    path = save(tmp_path / 'c.npz')
+    (tmp_path / 'c.npz.ab12cd.tmp').write_bytes(b'half a file')  # as kill -9 leaves it
+    (tmp_path / 'other.npz.ab12cd.tmp').write_bytes(b'not ours')
+    assert ck.remove_stale_temporaries(path) == 1
+    assert sorted(os.listdir(tmp_path)) == ['c.npz', 'other.npz.ab12cd.tmp']
+    assert ck.remove_stale_temporaries(tmp_path / 'missing' / 'c.npz') == 0
+    ck.load_checkpoint(path, config_hash='abc', shapes=SHAPES)  # the checkpoint is untouched

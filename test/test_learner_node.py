@@ -56,15 +56,16 @@ def inproc(tmp_path):
         g.commands, g.rewards, g.distances = [], [], []
         g.pub_js = probe.create_publisher(JointState, 'joint_states', RELIABLE_QOS)
         g.pub_enc = probe.create_publisher(Int32, 'wheel_encoder', RELIABLE_QOS)
-        probe.create_subscription(Float64MultiArray, 'forward_position_controller/commands',
-                                  g.commands.append, RELIABLE_QOS)
-        probe.create_subscription(Float64, 'learner/reward', g.rewards.append, 10)
-        probe.create_subscription(Float64, 'learner/distance', g.distances.append, 10)
+        subs = [probe.create_subscription(Float64MultiArray,
+                                          'forward_position_controller/commands',
+                                          g.commands.append, RELIABLE_QOS),
+                probe.create_subscription(Float64, 'learner/reward', g.rewards.append, 10),
+                probe.create_subscription(Float64, 'learner/distance', g.distances.append, 10)]
         g.save = probe.create_client(Trigger, 'learner/save_checkpoint')
         g.set_learning = probe.create_client(SetBool, 'learner/set_learning')
         g.Trigger, g.SetBool, g.JointState, g.Int32 = Trigger, SetBool, JointState, Int32
-        wait_for(lambda: g.pub_js.get_subscription_count() and g.pub_enc
-                 .get_subscription_count(), 10, g.spin, 'learner subscriptions')
+        g.wait_matched(g.pub_js, g.pub_enc, *subs, g.learner.sub_js, g.learner.sub_enc,
+                       g.learner.pub_cmd, g.learner.pub_reward, g.learner.pub_distance)
         yield g
     finally:
         g.close()
@@ -133,11 +134,15 @@ def test_kill_9_then_restart_resumes_from_the_checkpoint(tmp_path):
         ckpt = load_checkpoint(ckpt_path, config_hash=LearnerConfig().learner_hash(),
                                shapes=shapes)  # intact: loads and checks
         assert ckpt['step'] % interval == 0 and 0 <= logged - ckpt['step'] <= interval
-        assert not list(tmp_path.glob('ckpt.npz.*.tmp'))
+        # The kill may land inside a checkpoint write (row 200 is flushed just before the
+        # step-200 checkpoint): then its temporary file is left; the restart removes it.
+        interrupted = bool(list(tmp_path.glob('ckpt.npz.*.tmp')))
         # Restart; then SIGTERM: it saves a checkpoint of its last step on the way out.
         learner = kids.start('learner2', node_argv('learner_node', **learner_params))
         wait_for(lambda: last_step() >= ckpt['step'] + 100, 60, what='100 more steps')
         assert f'resumed from {ckpt_path} at step {ckpt["step"]}' in kids.log('learner2')
+        assert not list(tmp_path.glob('ckpt.npz.*.tmp'))
+        assert ('interrupted write' in kids.log('learner2')) == interrupted
         learner.send_signal(signal.SIGTERM)
         assert learner.wait(timeout=20) == 0, kids.log('learner2')
         final = load_checkpoint(ckpt_path, config_hash=LearnerConfig().learner_hash(),

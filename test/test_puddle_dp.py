@@ -46,7 +46,9 @@ def test_cache_round_trip(tmp_path, monkeypatch):
     second = puddle_dp.optimal_costs([6, 4], n=21, cache_dir=tmp_path)
     assert calls == [4, 6]
     assert first == pytest.approx(second, rel=1e-6)
-    assert (tmp_path / 'puddle_optimum_n21_v1.csv').read_text().startswith('actions,optimal_cost')
+    csv_file, = tmp_path.glob('puddle_optimum_n21_*.csv')
+    assert puddle_dp.SOURCE_STAMP.hex()[:16] in csv_file.name
+    assert csv_file.read_text().startswith('actions,optimal_cost')
 
 
 def test_bad_arguments():

@@ -22,9 +22,10 @@ def graph():
     try:
         probe = g.node('probe')
         g.js, g.enc, g.clock = [], [], []
-        probe.create_subscription(JointState, 'joint_states', g.js.append, RELIABLE_QOS)
-        probe.create_subscription(Int32, 'wheel_encoder', g.enc.append, RELIABLE_QOS)
-        probe.create_subscription(Clock, '/clock', g.clock.append, RELIABLE_QOS)
+        subs = [probe.create_subscription(JointState, 'joint_states', g.js.append,
+                                          RELIABLE_QOS),
+                probe.create_subscription(Int32, 'wheel_encoder', g.enc.append, RELIABLE_QOS),
+                probe.create_subscription(Clock, '/clock', g.clock.append, RELIABLE_QOS)]
         g.diags = []
         probe.create_subscription(DiagnosticArray, '/diagnostics', g.diags.append, 10)
         g.pub = probe.create_publisher(Float64MultiArray, 'forward_position_controller/commands',
@@ -32,7 +33,8 @@ def graph():
         g.reset = probe.create_client(Trigger, 'simulator/reset')
         g.Trigger = Trigger
         g.sim = SimulatorNode(g.node('simulator'), SimulatorConfig(idle_republish=30.0))
-        wait_for(lambda: g.pub.get_subscription_count(), 10, g.spin, 'simulator subscription')
+        g.wait_matched(g.pub, *subs, g.sim.pub_js, g.sim.pub_enc, g.sim.pub_clock,
+                       g.sim.sub_cmd)
 
         def command(data, stamp=None):
             msg = Float64MultiArray(data=list(data))

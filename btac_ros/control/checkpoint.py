@@ -53,6 +53,20 @@ def save_checkpoint(path, *, params, step, rng_state, config_hash, extra=None):
     return path
 
 
+def remove_stale_temporaries(path):
+    """Delete temporary files that a killed writer of ``path`` left behind; return how many.
+
+    A crash (kill -9) during :func:`save_checkpoint` leaves ``<name>.<random>.tmp`` next to
+    the intact old checkpoint. Only the single learner that owns ``path`` may call this, at
+    start, before it writes.
+    """
+    path = pathlib.Path(path)
+    stale = list(path.parent.glob(path.name + '.*.tmp')) if path.parent.is_dir() else []
+    for tmp in stale:
+        tmp.unlink(missing_ok=True)
+    return len(stale)
+
+
 def load_checkpoint(path, *, config_hash, shapes):
     """Read a checkpoint; return dict(params=..., step=..., rng_state=..., extra=...).
 

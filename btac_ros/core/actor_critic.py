@@ -14,9 +14,10 @@ One step, for the transition s_t --a_t--> (r_t, s_{t+1}) (sec. 3.3):
 (7) e_v <- gamma lambda_v e_v;  e_pi <- gamma lambda_pi e_pi.
 
 Traces are reset to 0 at ``start``. A truncated episode bootstraps on
-V(s_{t+1}) and then ends (an addition: the paper's episodes end only at the goal). Weights w and theta start at 0 (the paper does not
-say). Accumulation touches only the rows on the path and the active features;
-the parameter step and the trace decay are dense array operations.
+V(s_{t+1}) and then ends (an addition: the paper's episodes end only at the
+goal). Weights w and theta start at 0 (the paper does not say). Accumulation
+touches only the rows on the path and the active features; the parameter step
+and the trace decay are dense array operations.
 """
 import numpy as np
 

@@ -28,15 +28,14 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
+from btac_ros.core.envs import puddle_world
 from btac_ros.core.envs.puddle_world import GOAL_SUM, NOISE_SD, PENALTY
+from btac_ros.core.fast import kernels
+from btac_ros.core.fast.jit_cache import key_cache_on_sources
 from btac_ros.core.fast.kernels import (
     directions, env_reset, env_step, next_normal_pair, puddle_depth)
 
 DEFAULT_GRID = 201
-CACHE_VERSION = 1
-# numba's on-disk cache of the functions below is keyed on this file only: after
-# editing the kernels they call (``btac_ros.core.fast.kernels``), delete this
-# module's entries in __pycache__ (*.nbi, *.nbc) and bump CACHE_VERSION.
 
 
 @njit(cache=True, nogil=True)
@@ -210,6 +209,12 @@ class PuddleSolution:
                         np.uint64(seed), int(max_steps))
 
 
+# The functions above call the kernels and freeze puddle_world's constants: numba's
+# cache of them, and the CSV cache of the floors, are keyed on all three files.
+SOURCE_STAMP = key_cache_on_sources(globals(), kernels, puddle_world)
+"""SHA-256 of this file, ``kernels.py`` and ``puddle_world.py``."""
+
+
 def default_cache_dir():
     """Return $BTAC_CACHE_DIR, else $XDG_CACHE_HOME/btac_ros, else ~/.cache/btac_ros."""
     if os.environ.get('BTAC_CACHE_DIR'):
@@ -221,14 +226,15 @@ def default_cache_dir():
 def optimal_costs(actions, n=DEFAULT_GRID, cache_dir=None):
     """Return {m: floor} for every m in ``actions``, cached in a small CSV per grid size.
 
-    ``cache_dir=False`` disables the cache. A cache file that cannot be read or
-    written is ignored (the values are then computed).
+    The CSV name carries ``SOURCE_STAMP``, so an edit of the DP, the kernels or the env
+    starts a new file. ``cache_dir=False`` disables the cache. A cache file that cannot
+    be read or written is ignored (the values are then computed).
     """
     path = None
     cached = {}
     if cache_dir is not False:
         path = Path(cache_dir or default_cache_dir()) / \
-            f'puddle_optimum_n{int(n)}_v{CACHE_VERSION}.csv'
+            f'puddle_optimum_n{int(n)}_{SOURCE_STAMP.hex()[:16]}.csv'
         try:
             with open(path, newline='') as f:
                 cached = {int(row['actions']): float(row['optimal_cost'])

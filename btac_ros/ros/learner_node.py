@@ -13,6 +13,7 @@ Lockstep mode steps once per simulator observation (protocol in
 ROS time with the latest sensor values. The per-step rule is
 :class:`btac_ros.control.controller.LearningController`.
 """
+import array
 import json
 import os
 import pathlib
@@ -20,7 +21,8 @@ import sys
 import time
 
 from btac_ros.control import inputs
-from btac_ros.control.checkpoint import load_checkpoint, save_checkpoint
+from btac_ros.control.checkpoint import load_checkpoint, remove_stale_temporaries, \
+    save_checkpoint
 from btac_ros.control.config import LEARNER_PARAMS, LearnerConfig
 from btac_ros.control.lockstep import make_tag, ObservationPairer, stamp_ns
 from btac_ros.control.watchdog import OK, STALE, Watchdog
@@ -84,7 +86,7 @@ class LearnerNode:
         self.started = time.monotonic()
         self.last_checkpoint_step = None
         self._load_checkpoint()
-        self._float64 = Float64
+        self._reward_msg, self._distance_msg = Float64(), Float64()
         self._cmd = Float64MultiArray()
         self._cmd.layout.dim = [MultiArrayDimension(label='joints', size=2, stride=2)]
         self._cmd_sent_at = None
@@ -100,8 +102,10 @@ class LearnerNode:
         self.pub_reward = node.create_publisher(Float64, '~/reward', 10)
         self.pub_distance = node.create_publisher(Float64, '~/distance', 10)
         self.pub_diag = node.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        node.create_subscription(JointState, 'joint_states', self._on_joint_state, SENSOR_QOS)
-        node.create_subscription(Int32, 'wheel_encoder', self._on_encoder, SENSOR_QOS)
+        self.sub_js = node.create_subscription(JointState, 'joint_states',
+                                               self._on_joint_state, SENSOR_QOS)
+        self.sub_enc = node.create_subscription(Int32, 'wheel_encoder', self._on_encoder,
+                                                SENSOR_QOS)
         node.create_service(Trigger, '~/save_checkpoint', self._srv_save)
         node.create_service(SetBool, '~/set_learning', self._srv_set_learning)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -118,6 +122,8 @@ class LearnerNode:
     # -- checkpoints ---------------------------------------------------------------------
     def _load_checkpoint(self):
         path = self.cfg.checkpoint_path
+        if path and remove_stale_temporaries(path):
+            self.log.warning(f'removed the temporary file of an interrupted write of {path}')
         if not path or not os.path.exists(path):
             return
         ckpt = load_checkpoint(path, config_hash=self.cfg.learner_hash(),
@@ -161,7 +167,7 @@ class LearnerNode:
                          throttle_duration_sec=THROTTLE)
 
     def _on_joint_state(self, msg):
-        t0 = time.perf_counter()
+        t0 = time.monotonic()
         cfg = self.cfg
         angles, problem = inputs.joint_angles(msg.name, msg.position, cfg.joints,
                                               cfg.joint_low, cfg.joint_high,
@@ -171,7 +177,7 @@ class LearnerNode:
         elif problem is not None:
             self._bad(problem, 'joint_states')
             return
-        self.watchdog.feed('joint_states', time.monotonic())
+        self.watchdog.feed('joint_states', t0)
         stamp = stamp_ns(msg.header.stamp.sec, msg.header.stamp.nanosec)
         if cfg.mode == 'realtime':
             self._realtime_joint_state(stamp, angles)
@@ -183,8 +189,8 @@ class LearnerNode:
         self._try_lockstep_step(t0)
 
     def _on_encoder(self, msg):
-        t0 = time.perf_counter()
-        self.watchdog.feed('wheel_encoder', time.monotonic())
+        t0 = time.monotonic()
+        self.watchdog.feed('wheel_encoder', t0)
         if self.cfg.mode == 'realtime':
             self._latest_count = int(msg.data)
             return
@@ -217,8 +223,8 @@ class LearnerNode:
         self._step(angles, count, t0, tag=make_tag(stamp))
 
     def _on_control_timer(self):
-        t0 = time.perf_counter()
-        state, _ = self.watchdog.check(time.monotonic())
+        t0 = time.monotonic()
+        state, _ = self.watchdog.check(t0)
         if state != OK or self._latest is None or self._latest_count is None:
             self._hold()
             return
@@ -240,22 +246,28 @@ class LearnerNode:
         if self.ctl.encoder.jumps != jumps:
             self._bad('encoder_jump', 'wheel_encoder')
         self._cmd.layout.dim[0].label = tag
-        self._cmd.data = command.tolist()
-        self.cmd_min = np.minimum(self.cmd_min, command)
-        self.cmd_max = np.maximum(self.cmd_max, command)
+        self._cmd.data = array.array('d', command)
         self.pub_cmd.publish(self._cmd)
-        self._cmd_sent_at = time.monotonic()
-        self.latencies.append(time.perf_counter() - t0)
+        now = time.monotonic()
+        self.latencies.append(now - t0)
+        self._cmd_sent_at = now
+        np.minimum(self.cmd_min, command, out=self.cmd_min)
+        np.maximum(self.cmd_max, command, out=self.cmd_max)
         if reward is None:
             return
-        now = time.monotonic()
+        cpu = time.process_time()
         if self.first_step_at is None:
-            self.first_step_at, self.first_step_cpu = now, time.process_time()
-        self.last_step_at, self.last_step_cpu = now, time.process_time()
+            self.first_step_at, self.first_step_cpu = now, cpu
+        self.last_step_at, self.last_step_cpu = now, cpu
         step = self.ctl.step_count
-        self.pub_reward.publish(self._float64(data=float(reward)))
         distance = self.ctl.distance_m
-        self.pub_distance.publish(self._float64(data=distance))
+        # Nobody listening (as in `btac graph`): skip building and sending these two.
+        if self.pub_reward.get_subscription_count():
+            self._reward_msg.data = float(reward)
+            self.pub_reward.publish(self._reward_msg)
+        if self.pub_distance.get_subscription_count():
+            self._distance_msg.data = distance
+            self.pub_distance.publish(self._distance_msg)
         if self._csv is not None:
             self._csv.write(f'{step},{reward},{distance * 100:.4f}\n')
             if step % 100 == 0:

@@ -1,4 +1,5 @@
 """Shared main of the nodes: ``--help`` without ROS, one-line config errors, clean stop."""
+import gc
 import signal
 import sys
 
@@ -55,6 +56,11 @@ def run_node(argv, name, params, config_cls, build, prog):
             return 2
         executor = EventsExecutor()
         executor.add_node(node)
+        # Everything built so far (modules, the node) lives until exit: move it out of the
+        # cyclic collector's generations, so the collections that run while stepping only
+        # scan what the steps allocate (shorter pauses inside the per-step callbacks).
+        gc.collect()
+        gc.freeze()
         spin_until_stopped(executor, wrapper)
         return 0
     finally:

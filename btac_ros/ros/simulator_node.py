@@ -11,6 +11,7 @@ that order; commands tagged for an observation that is no longer the latest are 
 (:mod:`btac_ros.control.lockstep`). Realtime: physics follows the wall clock and the
 sensors are published at ``publish_rate``; commands set the servo targets at once.
 """
+import array
 import sys
 import time
 
@@ -60,8 +61,9 @@ class SimulatorNode:
         self.pub_js = node.create_publisher(JointState, 'joint_states', RELIABLE_QOS)
         self.pub_enc = node.create_publisher(Int32, 'wheel_encoder', RELIABLE_QOS)
         self.pub_diag = node.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        node.create_subscription(Float64MultiArray, 'forward_position_controller/commands',
-                                 self._on_command, RELIABLE_QOS)
+        self.sub_cmd = node.create_subscription(Float64MultiArray,
+                                                'forward_position_controller/commands',
+                                                self._on_command, RELIABLE_QOS)
         node.create_service(Trigger, '~/reset', self._srv_reset)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         node.create_timer(1.0, self._publish_diagnostics, clock=steady)
@@ -89,7 +91,7 @@ class SimulatorNode:
         else:
             ns = None
             self._js.header.stamp = self.node.get_clock().now().to_msg()
-        self._js.position = self.sim.joint_positions().tolist()
+        self._js.position = array.array('d', self.sim.joint_positions())
         self._enc.data = wrap_count(self.sim.encoder_count(), self.cfg.encoder_bits)
         self.pub_js.publish(self._js)
         self.pub_enc.publish(self._enc)
@@ -133,9 +135,10 @@ class SimulatorNode:
             return
         self.sim.step_period(angles)
         self.steps += 1
+        cpu = time.process_time()
         if self.steps == 1:
-            self._cpu_first = time.process_time()
-        self._cpu_last = time.process_time()
+            self._cpu_first = cpu
+        self._cpu_last = cpu
         self._publish()
 
     def _srv_reset(self, request, response):

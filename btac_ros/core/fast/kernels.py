@@ -72,11 +72,14 @@ import math
 import numpy as np
 from numba import njit
 
+from btac_ros.core.envs import puddle_world
 from btac_ros.core.envs.puddle_world import (
     GOAL_SUM, NOISE_SD, PENALTY, PUDDLE_RADIUS, PUDDLES, STEP)
+from btac_ros.core.fast.jit_cache import key_cache_on_sources
 
 JIT = {'cache': True, 'nogil': True, 'error_model': 'numpy'}
-"""numba options of every kernel: cached, GIL released, IEEE division (no zero checks)."""
+"""numba options of every kernel: cached (keyed on this file and ``puddle_world``'s, see
+the end of the module), GIL released, IEEE division (no zero checks)."""
 FOLD_SCALE = 1e3
 """Renormalise the deferred traces when c^-t exceeds this."""
 DEFAULT_PRUNE = 1e-20
@@ -359,6 +362,64 @@ def accumulate_rows(E, H, acc, idx, val, coef):
             H[base + k] += g * s
 
 
+# ------------------------------------------- packed traces (the tree actor)
+#
+# The tree actor has (m - 1) x n parameters (1023 x 140 at m = 1024, several MB with
+# its traces) but touches only ~7 log2(m) of them a step, scattered. With w_0, E, H
+# and the live flag of entry p in one row T[p] = (w_0, E, H, live), reading or
+# updating an entry, and a fold visiting it, load one cache line instead of four
+# (one per array). Same arithmetic as ``trace_read``, ``trace_add``, ``trace_fold``.
+
+
+@njit(**JIT)
+def new_packed_trace(w0):
+    """Return (T float64[P, 4] with T[:, 0] = w0, live_idx int64[P + 1], n_live int64[1])."""
+    T = np.zeros((w0.size, 4))
+    T[:, 0] = w0
+    return T, np.empty(w0.size + 1, np.int64), np.zeros(1, np.int64)
+
+
+@njit(**JIT)
+def packed_read(T, acc, p):
+    """``trace_read`` of row p: w_t = w_0 + S_{t-1} E_{t-1} - H_{t-1}."""
+    return T[p, 0] + acc[0] * T[p, 1] - T[p, 2]
+
+
+@njit(**JIT)
+def packed_add(T, live_idx, n_live, acc, p, phi):
+    """``trace_add`` of row p: E += phi c^-t, H += phi c^-t S_{t-1}; list p as live."""
+    g = phi * acc[1]
+    T[p, 1] += g
+    T[p, 2] += g * acc[0]
+    k = n_live[0]
+    live_idx[k] = p
+    n_live[0] = k + 1 - np.int64(T[p, 3])
+    T[p, 3] = 1.0
+
+
+@njit(**JIT)
+def packed_fold(T, live_idx, n_live, acc, keep, prune):
+    """``trace_fold`` of the live rows: w_0 += S E - H; E <- c^t E (or 0); H, S <- 0; t <- 0."""
+    s = acc[0]
+    c_t = 1.0 / acc[1]
+    kept = 0
+    for q in range(n_live[0]):
+        p = np.uint64(live_idx[q])
+        T[p, 0] += s * T[p, 1] - T[p, 2]
+        T[p, 2] = 0.0
+        e = T[p, 1] * c_t
+        if keep and abs(e) > prune:
+            T[p, 1] = e
+            live_idx[kept] = p
+            kept += 1
+        else:
+            T[p, 1] = 0.0
+            T[p, 3] = 0.0
+    n_live[0] = kept
+    acc[0] = 0.0
+    acc[1] = 1.0
+
+
 @njit(**JIT)
 def new_trace(size):
     """Return empty trace state (E, H, live, live_idx, acc) for ``size`` parameters."""
@@ -432,8 +493,11 @@ def run_actor_critic(tree, m, children, seed, n_trials, gamma, alpha_v, alpha_pi
     idx2 = np.empty(n_act, np.int64)
     val2 = np.empty(n_act)
     Ev, Hv, livev, lidxv, accv = new_trace(w.size)
-    Ep, Hp, livep, lidxp, accp = new_trace(theta.size)
-    # The flat actor lists live columns (features) instead of entries.
+    # Actor: the tree's packed rows (theta is copied in, and back at the end), or the
+    # flat actor's feature-major E and H, whose live entries are listed by column
+    # (feature).
+    T, lidxp, n_livep = new_packed_trace(theta if tree else theta[:0])
+    Ep, Hp, _, _, accp = new_trace(0 if tree else theta.size)
     col_live = np.zeros(n + 1, np.int64)
     col_idx = np.empty(n + 1, np.int64)
     inv_cv = 1.0 / (gamma * lambda_v)
@@ -447,7 +511,7 @@ def run_actor_critic(tree, m, children, seed, n_trials, gamma, alpha_v, alpha_pi
     for trial in range(n_trials):
         trace_fold(w, Ev, Hv, livev, lidxv, accv, False, prune)
         if tree:
-            trace_fold(theta, Ep, Hp, livep, lidxp, accp, False, prune)
+            packed_fold(T, lidxp, n_livep, accp, False, prune)
         else:
             trace_fold_columns(theta, Ep, Hp, col_live, col_idx, m, accp, False, prune)
         x, y = env_reset(rng, u_env, pos)
@@ -462,7 +526,7 @@ def run_actor_critic(tree, m, children, seed, n_trials, gamma, alpha_v, alpha_pi
                 while True:
                     z = 0.0
                     for i in range(n_act):
-                        z += trace_read(theta, Ep, Hp, accp, np.uint64(j * n + idx[i])) * val[i]
+                        z += packed_read(T, accp, np.uint64(j * n + idx[i])) * val[i]
                     f = sigmoid(z)
                     u = stream_next(u_agent, pos, 0) if replay else next_uniform(rng)
                     y_j = 1.0 if u < f else 0.0
@@ -520,8 +584,8 @@ def run_actor_critic(tree, m, children, seed, n_trials, gamma, alpha_v, alpha_pi
                 for q in range(n_path):
                     base = path[q] * n
                     for i in range(n_act):
-                        trace_add(Ep, Hp, livep, lidxp, accp, np.uint64(base + idx[i]),
-                                  coef[q] * val[i])
+                        packed_add(T, lidxp, n_livep, accp, np.uint64(base + idx[i]),
+                                   coef[q] * val[i])
             else:
                 for i in range(n_act):
                     mark_live(col_live, col_idx, idx[i])
@@ -535,7 +599,7 @@ def run_actor_critic(tree, m, children, seed, n_trials, gamma, alpha_v, alpha_pi
                 trace_fold(w, Ev, Hv, livev, lidxv, accv, True, prune)
             if accp[1] > FOLD_SCALE:
                 if tree:
-                    trace_fold(theta, Ep, Hp, livep, lidxp, accp, True, prune)
+                    packed_fold(T, lidxp, n_livep, accp, True, prune)
                 else:
                     trace_fold_columns(theta, Ep, Hp, col_live, col_idx, m, accp, True, prune)
             x, y = x2, y2
@@ -545,7 +609,8 @@ def run_actor_critic(tree, m, children, seed, n_trials, gamma, alpha_v, alpha_pi
         total += t
     trace_fold(w, Ev, Hv, livev, lidxv, accv, False, prune)
     if tree:
-        trace_fold(theta, Ep, Hp, livep, lidxp, accp, False, prune)
+        packed_fold(T, lidxp, n_livep, accp, False, prune)
+        theta[:] = T[:, 0]
     else:
         trace_fold_columns(theta, Ep, Hp, col_live, col_idx, m, accp, False, prune)
     return total
@@ -717,3 +782,8 @@ def run_sarsa(m, seed, n_trials, gamma, alpha, epsilon, lambda_, max_steps, prun
         total += t
     trace_fold(w, E, H, live, live_idx, acc, False, prune)
     return total
+
+
+# The kernels freeze puddle_world's constants: a change there must recompile them too.
+SOURCE_STAMP = key_cache_on_sources(globals(), puddle_world)
+"""SHA-256 of this file and ``puddle_world.py``: the numba cache stamp of every kernel."""

@@ -49,9 +49,12 @@ def test_realtime_mode_steps_on_the_control_period(tmp_path):
     assert code == 0, (tmp_path / 'learner.log').read_text()
     info = json.loads((tmp_path / 'summary.json').read_text())
     assert info['steps'] == 8
-    # 0.2 s per step in wall-clock time: 7 periods between the first and the last step
-    # (a period may be skipped when the machine stalls; lockstep would take ~0.03 s).
-    assert 7 * 0.2 - 0.05 <= info['stepping_s'] <= 3.0
+    # 0.2 s per step in wall-clock time: 7 periods (1.4 s) between the first and the last
+    # step. The times are taken inside the callbacks, so a late first callback on a loaded
+    # machine shortens the span; 3/4 of it still tells the timer from stepping on the 50 Hz
+    # joint states (0.14 s), lockstep (~0.03 s) or a 0.1 s timer (0.7 s). A period may be
+    # skipped when the machine stalls, hence the upper bound.
+    assert 0.75 * 7 * 0.2 <= info['stepping_s'] <= 3.0
     assert time.monotonic() - start > 1.4
     servo = default_servo('b')
     assert np.all(np.array(info['command_min']) >= np.array(servo.low))

@@ -1,6 +1,5 @@
 """numba's on-disk cache is keyed on a module's dependencies too (``fast.jit_cache``)."""
-import os
-import subprocess
+import importlib
 import sys
 
 from btac_ros.core import puddle_dp
@@ -24,23 +23,30 @@ key_cache_on_sources(globals(), dep_mod)
 """
 
 
-def frozen_value(folder):
-    env = dict(os.environ, PYTHONDONTWRITEBYTECODE='1')
-    env.pop('NUMBA_CACHE_DIR', None)
-    result = subprocess.run([sys.executable, '-c', 'import user_mod; print(user_mod.frozen())'],
-                            cwd=folder, env=env, capture_output=True, text=True, timeout=120)
-    assert result.returncode == 0, result.stderr
-    return int(result.stdout)
+def import_fresh(name):
+    """Import module ``name`` anew: new dispatchers, which read numba's index from disk."""
+    sys.modules.pop(name, None)
+    importlib.invalidate_caches()
+    return importlib.import_module(name)
 
 
-def test_editing_a_dependency_recompiles(tmp_path):
+def test_editing_a_dependency_recompiles(tmp_path, monkeypatch):
     # numba alone would load the cached machine code (VALUE = 1) after dep_mod changed.
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setattr(sys, 'dont_write_bytecode', True)
     (tmp_path / 'user_mod.py').write_text(USER_MODULE)
     (tmp_path / 'dep_mod.py').write_text('VALUE = 1\n')
-    assert frozen_value(tmp_path) == 1
-    assert list((tmp_path / '__pycache__').glob('user_mod.frozen-*.nbi'))  # it was cached
-    (tmp_path / 'dep_mod.py').write_text('VALUE = 22\n')
-    assert frozen_value(tmp_path) == 22
+    try:
+        import_fresh('dep_mod')
+        assert import_fresh('user_mod').frozen() == 1
+        frozen = import_fresh('user_mod').frozen
+        assert frozen() == 1 and frozen.stats.cache_hits  # loaded from the disk cache
+        (tmp_path / 'dep_mod.py').write_text('VALUE = 22\n')
+        import_fresh('dep_mod')
+        assert import_fresh('user_mod').frozen() == 22
+    finally:
+        sys.modules.pop('user_mod', None)
+        sys.modules.pop('dep_mod', None)
 
 
 def test_kernels_and_dp_are_stamped_with_their_dependencies():

@@ -227,12 +227,12 @@ def optimal_costs(actions, n=DEFAULT_GRID, cache_dir=None):
     """Return {m: floor} for every m in ``actions``, cached in a small CSV per grid size.
 
     The CSV name carries ``SOURCE_STAMP``, so an edit of the DP, the kernels or the env
-    starts a new file. ``cache_dir=False`` disables the cache. A cache file that cannot
-    be read or written is ignored (the values are then computed).
+    starts a new file (no file without a stamp). ``cache_dir=False`` disables the cache.
+    A cache file that cannot be read or written is ignored (the values are then computed).
     """
     path = None
     cached = {}
-    if cache_dir is not False:
+    if cache_dir is not False and SOURCE_STAMP is not None:
         path = Path(cache_dir or default_cache_dir()) / \
             f'puddle_optimum_n{int(n)}_{SOURCE_STAMP.hex()[:16]}.csv'
         try:

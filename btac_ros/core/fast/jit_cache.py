@@ -6,8 +6,8 @@ in another module, and constants it freezes from another module (``PENALTY``,
 machine code would then run silently. ``key_cache_on_sources`` replaces the stamp
 of every cached dispatcher of a module by a hash of the module's file and of the
 files it depends on, so editing any of them recompiles. Where numba's cache
-object does not look as expected, caching is turned off instead (slower, never
-stale).
+object does not look as expected, or a source file cannot be read, caching is
+turned off instead (slower, never stale).
 """
 import hashlib
 from pathlib import Path
@@ -36,15 +36,18 @@ def key_cache_on_sources(namespace, *modules):
     ``namespace`` is the calling module's ``globals()``; ``modules`` are the
     modules its jitted code calls or takes constants from. Call it at the end of
     the module, before any jitted function runs (numba reads the cache at the
-    first call). Returns the stamp.
+    first call). Returns the stamp (None, with caching off, if a file is unreadable).
     """
-    stamp = source_stamp(namespace['__file__'], *(m.__file__ for m in modules))
+    try:
+        stamp = source_stamp(namespace['__file__'], *(m.__file__ for m in modules))
+    except (OSError, TypeError):  # a source file is missing (e.g. only bytecode installed)
+        stamp = None
     for dispatcher in cached_dispatchers(namespace):
         cache = dispatcher._cache
         if isinstance(cache, NullCache):
             continue
         cache_file = getattr(cache, '_cache_file', None)
-        if cache_file is not None and hasattr(cache_file, '_source_stamp'):
+        if stamp is not None and hasattr(cache_file, '_source_stamp'):
             cache_file._source_stamp = stamp
         else:
             dispatcher._cache = NullCache()

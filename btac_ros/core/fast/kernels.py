@@ -65,7 +65,10 @@ exact up to floating-point rounding.
 The state of one deferred trace is a tuple of arrays: the parameters w_0
 float64[P], E float64[P], H float64[P], live int64[P + 1] (live[p] = 1 when E[p]
 may be nonzero; live[P] counts them), live_idx int64[P + 1] (the live entries)
-and acc float64[2] = (S, c^-t).
+and acc float64[2] = (S, c^-t). The tree actor, whose P = (m - 1) n entries are
+touched sparsely, keeps w_0, E, H and live of entry p together in one row of a
+"packed" array (``packed_*``: one cache line per entry instead of four); the
+arithmetic is the same.
 """
 import math
 

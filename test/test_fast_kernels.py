@@ -217,6 +217,35 @@ def test_deferred_trace_equals_dense_update():
     assert live[-1] == 0 and not E.any()
 
 
+def test_packed_trace_equals_separate_arrays():
+    """The tree actor's packed rows give the separate arrays' values, bit for bit."""
+    rng = np.random.default_rng(8)
+    size, inv_c = 40, 1.0 / 0.9
+    w0 = rng.normal(size=size)
+    E, H, live, live_idx, acc = kernels.new_trace(size)
+    T, packed_idx, n_live = kernels.new_packed_trace(w0)
+    packed_acc = acc.copy()
+    for t in range(300):
+        if t == 200:
+            kernels.trace_fold(w0, E, H, live, live_idx, acc, False, 1e-6)
+            kernels.packed_fold(T, packed_idx, n_live, packed_acc, False, 1e-6)
+        for q, phi in zip(rng.choice(size, 4, replace=False), rng.normal(size=4)):
+            kernels.trace_add(E, H, live, live_idx, acc, q, phi)
+            kernels.packed_add(T, packed_idx, n_live, packed_acc, q, phi)
+        alpha_delta = 0.1 * rng.normal()
+        kernels.trace_advance(acc, alpha_delta, inv_c)
+        kernels.trace_advance(packed_acc, alpha_delta, inv_c)
+        if acc[1] > kernels.FOLD_SCALE:
+            kernels.trace_fold(w0, E, H, live, live_idx, acc, True, 1e-6)
+            kernels.packed_fold(T, packed_idx, n_live, packed_acc, True, 1e-6)
+            assert n_live[0] == live[-1] > 0
+        reads = [kernels.trace_read(w0, E, H, acc, q) for q in range(size)]
+        assert reads == [kernels.packed_read(T, packed_acc, q) for q in range(size)]
+    np.testing.assert_array_equal(T[:, 0], w0)
+    np.testing.assert_array_equal(T[:, 1], E)
+    np.testing.assert_array_equal(T[:, 3], live[:-1])
+
+
 def test_prune_does_not_change_costs():
     a = sweep.run_one('btac', 16, 0, 30, 3)
     b = sweep.run_one('btac', 16, 0, 30, 3, sweep.Settings(prune=0.0))

@@ -48,7 +48,7 @@ WORKER_ENV = {'OMP_NUM_THREADS': '1', 'OPENBLAS_NUM_THREADS': '1', 'MKL_NUM_THRE
 def add_arguments(parser):
     parser.add_argument('--steps', type=int, default=3000, help='control steps per run (3000)')
     parser.add_argument('--runs', type=int, default=20, help='seeds per robot and algorithm (20)')
-    parser.add_argument('--out', default='robot_out', help='output folder (robot_out)')
+    parser.add_argument('--out', default='runs/robot', help='output folder (runs/robot)')
     parser.add_argument('--seed', type=int, default=0, help='base seed; run k uses seed + k (0)')
     parser.add_argument('--jobs', type=int, default=2, help='worker processes (2)')
     parser.add_argument('--robots', default='a,b', help="comma list of 'a', 'b' (a,b)")

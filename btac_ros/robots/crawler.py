@@ -303,8 +303,10 @@ class CrawlerSim:
     def close(self):
         """Disconnect the physics client (idempotent)."""
         if getattr(self, '_cid', -1) >= 0:
-            with contextlib.suppress(pb.error):
+            try:
                 pb.disconnect(physicsClientId=self._cid)
+            except Exception:  # already gone, or pybullet torn down at interpreter exit
+                pass
             self._cid = -1
 
     def __enter__(self):

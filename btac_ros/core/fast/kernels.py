@@ -95,18 +95,8 @@ _P1X0, _P1Y0, _P1X1, _P1Y1 = PUDDLES[1]
 
 # ---------------------------------------------------------------- environment
 
-@njit(**JIT)
-def segment_distance(px, py, x0, y0, x1, y1):
-    """Distance from (px, py) to the segment (x0, y0)-(x1, y1) (as ``puddle_world``)."""
-    dx = x1 - x0
-    dy = y1 - y0
-    length_sq = dx * dx + dy * dy
-    if length_sq == 0.0:
-        t = 0.0
-    else:
-        t = ((px - x0) * dx + (py - y0) * dy) / length_sq
-        t = min(1.0, max(0.0, t))
-    return math.hypot(px - (x0 + t * dx), py - (y0 + t * dy))
+# The env's own pure function, compiled: the distance from a point to a puddle's axis.
+segment_distance = njit(**JIT)(puddle_world.segment_distance)
 
 
 def _bounds(x0, y0, x1, y1):

@@ -136,15 +136,18 @@ def test_kill_9_then_restart_resumes_from_the_checkpoint(tmp_path):
         assert ckpt['step'] % interval == 0 and 0 <= logged - ckpt['step'] <= interval
         # The kill may land inside a checkpoint write (row 200 is flushed just before the
         # step-200 checkpoint): then its temporary file is left; the restart removes it.
-        interrupted = bool(list(tmp_path.glob('ckpt.npz.*.tmp')))
+        leftovers = set(tmp_path.glob('ckpt.npz.*.tmp'))
+        interrupted = bool(leftovers)
         # Restart; then SIGTERM: it saves a checkpoint of its last step on the way out.
         learner = kids.start('learner2', node_argv('learner_node', **learner_params))
         wait_for(lambda: last_step() >= ckpt['step'] + 100, 60, what='100 more steps')
         assert f'resumed from {ckpt_path} at step {ckpt["step"]}' in kids.log('learner2')
-        assert not list(tmp_path.glob('ckpt.npz.*.tmp'))
+        # The running learner may be inside a write of its own: only the old ones must be gone.
+        assert not leftovers & set(tmp_path.glob('ckpt.npz.*.tmp'))
         assert ('interrupted write' in kids.log('learner2')) == interrupted
         learner.send_signal(signal.SIGTERM)
         assert learner.wait(timeout=20) == 0, kids.log('learner2')
+        assert not list(tmp_path.glob('ckpt.npz.*.tmp'))  # a clean exit leaves none
         final = load_checkpoint(ckpt_path, config_hash=LearnerConfig().learner_hash(),
                                 shapes=shapes)
         assert final['step'] == last_step() >= ckpt['step'] + 100

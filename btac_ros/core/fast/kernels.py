@@ -191,6 +191,17 @@ def stream_next(stream, pos, slot):
 
 
 @njit(**JIT)
+def noisy_step(x, y, dx, dy, rng, z_env, pos, replay):
+    """One env move with its Gaussian noise, replayed from ``z_env`` or drawn from ``rng``."""
+    if replay:
+        z_x = stream_next(z_env, pos, 2)
+        z_y = stream_next(z_env, pos, 2)
+    else:
+        z_x, z_y = next_normal_pair(rng)
+    return env_step(x, y, dx, dy, NOISE_SD * z_x, NOISE_SD * z_y)
+
+
+@njit(**JIT)
 def env_reset(rng, u_env, pos):
     """Uniform start over the non-goal states by rejection sampling (x then y)."""
     while True:
@@ -554,13 +565,7 @@ def run_actor_critic(tree, m, children, seed, n_trials, gamma, alpha_v, alpha_pi
                         a = k
                         break
             # Environment step.
-            if replay:
-                z_x = stream_next(z_env, pos, 2)
-                z_y = stream_next(z_env, pos, 2)
-            else:
-                z_x, z_y = next_normal_pair(rng)
-            x2, y2, r, terminated = env_step(x, y, dx[a], dy[a], NOISE_SD * z_x,
-                                             NOISE_SD * z_y)
+            x2, y2, r, terminated = noisy_step(x, y, dx[a], dy[a], rng, z_env, pos, replay)
             t += 1
             cost -= r
             truncated = (not terminated) and t >= max_steps
@@ -676,13 +681,7 @@ def run_q_learning(m, seed, n_trials, gamma, alpha, epsilon, max_steps, grids, o
         while True:
             a = epsilon_greedy(q, epsilon, rng, u_agent, pos, replay)
             q_sa = q[a]
-            if replay:
-                z_x = stream_next(z_env, pos, 2)
-                z_y = stream_next(z_env, pos, 2)
-            else:
-                z_x, z_y = next_normal_pair(rng)
-            x2, y2, r, terminated = env_step(x, y, dx[a], dy[a], NOISE_SD * z_x,
-                                             NOISE_SD * z_y)
+            x2, y2, r, terminated = noisy_step(x, y, dx[a], dy[a], rng, z_env, pos, replay)
             t += 1
             cost -= r
             truncated = (not terminated) and t >= max_steps
@@ -742,13 +741,7 @@ def run_sarsa(m, seed, n_trials, gamma, alpha, epsilon, lambda_, max_steps, prun
             q_sa = 0.0
             for i in range(n_act):
                 q_sa += trace_read(w, E, H, acc, np.uint64(idx[i] * m + a)) * val[i]
-            if replay:
-                z_x = stream_next(z_env, pos, 2)
-                z_y = stream_next(z_env, pos, 2)
-            else:
-                z_x, z_y = next_normal_pair(rng)
-            x2, y2, r, terminated = env_step(x, y, dx[a], dy[a], NOISE_SD * z_x,
-                                             NOISE_SD * z_y)
+            x2, y2, r, terminated = noisy_step(x, y, dx[a], dy[a], rng, z_env, pos, replay)
             t += 1
             cost -= r
             truncated = (not terminated) and t >= max_steps

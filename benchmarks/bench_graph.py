@@ -19,7 +19,7 @@ import sys
 import tempfile
 import time
 
-from btac_ros.ros import graph
+from btac_ros.experiments import graph
 
 
 def main(argv=None):

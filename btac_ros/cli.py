@@ -11,7 +11,7 @@ import sys
 COMMANDS = {
     'puddle': ('btac_ros.experiments.puddle_cli', 'Reproduce the puddle-world figures.'),
     'robot': ('btac_ros.experiments.robot_cli', 'Reproduce Fig. 14 on the simulated robots.'),
-    'graph': ('btac_ros.ros.graph', 'Run learner and simulator nodes as a ROS 2 graph.'),
+    'graph': ('btac_ros.experiments.graph', 'Run learner and simulator nodes as a ROS 2 graph.'),
     'check-driver': ('btac_ros.ros.check_driver', 'Check a robot driver against the contract.'),
 }
 

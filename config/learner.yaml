@@ -1,37 +1,39 @@
-# Learner node defaults (sec. 5 of the paper); `learner --help` lists the same.
+# Learner node defaults; `learner --help` lists the same. [live]: settable while running.
 learner:
   ros__parameters:
-    # joint names; order of the command array
+    # joint names (1 to 32); order of the command array
     joints: [joint1, joint2]
-    # target positions per joint (paper: 8, indices 0..7)
+    # target positions per joint: one integer for all joints or one per joint, each >= 2 (sec. 5: 8)
     positions: 8
     # angle of position 0 per joint (rad); command limit
     joint_low: [-0.5, -0.5]
-    # angle of the last position per joint (rad); limit
+    # angle of the last position per joint (rad); command limit
     joint_high: [0.5, 0.5]
-    # 'lockstep': one step per new observation; 'realtime': timer at control_period
+    # 'lockstep': one step per new observation; 'realtime': one step per control_period
     mode: lockstep
-    # control period in s (realtime mode timer, ROS time)
+    # control period in s (sec. 5: about 0.2 s)
     control_period: 0.2
-    # 'btac' (binary-tree actor) or 'flat' (Boltzmann, eq. 10)
+    # 'btac' (binary-tree actor), 'flat' (Boltzmann over joint actions, eq. 10) or 'flat-factored' (one per joint)
     algorithm: btac
-    # 'alternating' (sec. 5: joint 1, joint 2, ...), 'sequential' or 'factored'
+    # 'alternating' (sec. 5: joint 1, 2, ..., N, 1, ...), 'sequential' or 'factored' (one tree per joint, sec. 6)
     tree_layout: alternating
-    # state input: 'commanded' position (paper sec. 5) or 'measured' joint angles
+    # state features: 'tiles' (Fig. 6 grids 1..7 over all joints), 'hashed' or 'pairs'; 'auto' = tiles for up to 2 joints, else pairs
+    state_coding: auto
+    # state input: 'commanded' position (sec. 5) or 'measured' joint angles
     state: commanded
-    # discount rate (sec. 5: 0.9)
+    # discount rate (sec. 5: gamma = 0.9, no goal state) [live]
     gamma: 0.9
-    # critic learning rate (sec. 5: 0.1)
+    # critic learning rate (sec. 5: alpha_v = 0.1) [live]
     alpha_v: 0.1
-    # actor learning rate (sec. 5: 0.1)
+    # actor learning rate (sec. 5: alpha_pi = 0.1, "somewhat large for practical use") [live]
     alpha_pi: 0.1
-    # critic trace decay (sec. 5: 0.9)
+    # critic trace decay (sec. 5: lambda_v = 0.9) [live]
     lambda_v: 0.9
-    # actor trace decay (sec. 5: 0.9)
+    # actor trace decay (sec. 5: lambda_pi = 0.9) [live]
     lambda_pi: 0.9
     # encoder pulses per wheel revolution (sec. 5: 200)
     pulses_per_rev: 200
-    # measuring wheel diameter in m (sec. 5: 0.03)
+    # measuring wheel diameter in m (sec. 5: 3 cm)
     wheel_diameter: 0.03
     # counter width of wheel_encoder for wrap-around: 16, 32 or 64
     encoder_bits: 32
@@ -45,16 +47,18 @@ learner:
     seed: 0
     # checkpoint file (.npz); '' = no checkpoints
     checkpoint_path: ''
-    # steps between checkpoints (0 = only on shutdown)
+    # steps between checkpoints (0 = only on shutdown) [live]
     checkpoint_interval: 500
-    # wall-clock s without joint_states or encoder -> STALE
+    # wall-clock s without joint_states or encoder -> STALE [live]
     stale_timeout: 1.0
-    # lockstep: wall-clock s before the last command is re-sent
+    # lockstep: wall-clock s before the last command is re-sent [live]
     resend_timeout: 0.25
-    # largest change of a command per step in rad (0 = off)
+    # largest change of a command per step in rad (0 = off) [live]
     max_step_change: 0.0
-    # measured angle further outside the limits (rad) is bad
+    # measured angle further outside the limits (rad) is bad [live]
     angle_tolerance: 0.2
+    # largest estimated actor memory (weights and traces) in MB; a larger layout is refused
+    max_actor_mb: 1024.0
     # stop after this many steps (0 = run until shut down)
     max_steps: 0
     # per-step log step,reward,distance_cm; '' = none

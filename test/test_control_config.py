@@ -1,4 +1,4 @@
-"""Node configs: defaults, YAML files, one-line errors naming the parameter."""
+"""Learner config: derived from the paper's settings, YAML in sync, one-line errors."""
 import dataclasses
 import pathlib
 
@@ -6,25 +6,40 @@ import pytest
 import yaml
 
 from btac_ros.control.config import (ConfigError, from_values, LEARNER_PARAMS, LearnerConfig,
-                                     SIMULATOR_PARAMS, SimulatorConfig)
+                                     LIVE_PARAMS)
+from btac_ros.core.settings import PAPER_ROBOT, param_yaml
+from btac_ros.robots.config import SIMULATOR_PARAMS, SimulatorConfig
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-
-
-def _plain(v):
-    return list(v) if isinstance(v, tuple) else v
+HEADERS = {
+    'learner': 'Learner node defaults; `learner --help` lists the same. [live]: settable '
+               'while running.',
+    'simulator': 'Simulator node defaults; `simulator --help` lists the same.',
+}
 
 
 @pytest.mark.parametrize('name, params, cls', [('learner', LEARNER_PARAMS, LearnerConfig),
                                                ('simulator', SIMULATOR_PARAMS, SimulatorConfig)])
-def test_yaml_table_and_dataclass_agree(name, params, cls):
-    data = yaml.safe_load((ROOT / 'config' / f'{name}.yaml').read_text())
-    ros = data[name]['ros__parameters']
-    table = {p.name: p.default for p in params}
-    fields = {f.name: _plain(f.default) for f in dataclasses.fields(cls)}
-    assert ros == table == fields
+def test_yaml_is_generated_from_the_dataclass(name, params, cls):
+    text = (ROOT / 'config' / f'{name}.yaml').read_text()
+    assert text == param_yaml(name, params, HEADERS[name]), \
+        f'config/{name}.yaml is out of date: write param_yaml(...) to it'
+    ros = yaml.safe_load(text)[name]['ros__parameters']
+    fields = {f.name: list(f.default) if isinstance(f.default, tuple) else f.default
+              for f in dataclasses.fields(cls)}
+    assert ros == fields
     assert all(p.description for p in params)
     cls()  # the defaults are valid
+
+
+def test_rates_default_to_the_paper_sec5_values():
+    cfg = LearnerConfig()
+    for name in ('gamma', 'alpha_v', 'alpha_pi', 'lambda_v', 'lambda_pi'):
+        assert getattr(cfg, name) == getattr(PAPER_ROBOT, name)
+        assert 'sec. 5' in next(p.description for p in LEARNER_PARAMS if p.name == name)
+    assert set(LIVE_PARAMS) >= {'alpha_pi', 'max_step_change', 'stale_timeout'}
+    assert not {'joints', 'positions', 'algorithm', 'tree_layout', 'state_coding',
+                'checkpoint_path'} & set(LIVE_PARAMS)
 
 
 @pytest.mark.parametrize('name, value, words', [
@@ -34,13 +49,18 @@ def test_yaml_table_and_dataclass_agree(name, params, cls):
     ('lambda_pi', -0.1, '[0, 1]'),
     ('positions', 1, '>= 2'),
     ('positions', 8.0, 'integer'),
-    ('joints', ['joint1'], '2 joint names'),
+    ('positions', [8, 8, 8], 'one value per joint (2)'),
+    ('joints', [], '1 to 32'),
+    ('joints', [f'j{i}' for i in range(33)], '1 to 32'),
     ('joints', ['j', 'j'], 'distinct'),
+    ('joints', ['j', ''], 'non-empty'),
     ('joint_low', [0.0, float('inf')], 'finite'),
+    ('joint_low', [-0.5], 'one angle per joint (2)'),
     ('joint_high', [-1.0, 1.0], 'exceed joint_low'),
     ('mode', 'fast', "'lockstep'"),
     ('algorithm', 'sarsa', "'btac'"),
     ('tree_layout', 'random', "'alternating'"),
+    ('state_coding', 'dense', "'tiles'"),
     ('state', 'index', "'commanded'"),
     ('encoder_bits', 8, '16'),
     ('reward_max', -200, 'exceed reward_min'),
@@ -49,6 +69,7 @@ def test_yaml_table_and_dataclass_agree(name, params, cls):
     ('checkpoint_interval', -5, '>= 0'),
     ('stale_timeout', 0.0, '> 0'),
     ('max_step_change', -0.1, '>= 0'),
+    ('max_actor_mb', 0.0, '> 0'),
     ('control_period', True, '> 0'),
 ])
 def test_learner_bad_value_names_the_parameter(name, value, words):
@@ -61,7 +82,26 @@ def test_learner_bad_value_names_the_parameter(name, value, words):
     assert '\n' not in msg
 
 
-@pytest.mark.parametrize('name, value', [('robot', 'c'), ('mode', 'x'), ('physics_hz', 0.0),
+def test_n_joints_with_mixed_positions():
+    names = [f'j{i}' for i in range(3)]
+    cfg = from_values(LearnerConfig, {'joints': names, 'positions': [3, 8, 5],
+                                      'joint_low': [-1, -1, -1], 'joint_high': [1, 1, 1]})
+    assert cfg.n_joints == 3 and cfg.positions == (3, 8, 5)
+    one = LearnerConfig(joints=tuple(names), positions=4, joint_low=(-1,) * 3,
+                        joint_high=(1,) * 3)
+    assert one.positions == (4, 4, 4)
+
+
+def test_a_flat_actor_over_the_memory_limit_is_refused_naming_the_estimate():
+    names = [f'j{i}' for i in range(8)]
+    with pytest.raises(ConfigError) as err:
+        from_values(LearnerConfig, {'joints': names, 'algorithm': 'flat',
+                                    'joint_low': [-1.0] * 8, 'joint_high': [1.0] * 8})
+    assert err.value.name == 'max_actor_mb'
+    assert 'estimated' in str(err.value) and 'MB' in str(err.value)
+
+
+@pytest.mark.parametrize('name, value', [('robot', 'z'), ('mode', 'x'), ('physics_hz', 0.0),
                                          ('control_period', 0.201), ('servo_speed', -1.0),
                                          ('encoder_bits', 64), ('publish_rate', float('inf')),
                                          ('seed', 1.5)])

@@ -11,7 +11,7 @@ from btac_ros.control.checkpoint import load_checkpoint
 from btac_ros.control.config import LearnerConfig
 from btac_ros.control.controller import LearningController
 from btac_ros.robots.crawler import default_servo
-from btac_ros.ros import graph
+from btac_ros.experiments import graph
 from ros_helpers import child_env, Children, fresh_domain, InProcess, node_argv, wait_for
 
 pytestmark = pytest.mark.timeout(120)

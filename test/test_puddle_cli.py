@@ -1,5 +1,6 @@
 """``btac puddle``: files and columns, same seed -> same bytes, --jobs invariance, bad options."""
 import csv
+import hashlib
 import subprocess
 import sys
 
@@ -8,6 +9,11 @@ import pytest
 from btac_ros.experiments import puddle_cli
 
 TINY = ['--runs', '3', '--trials', '4', '--actions', '4,8', '--dp-grid', '21']
+GOLDEN_ARGS = ['--runs', '3', '--trials', '5', '--actions', '4,16', '--dp-grid', '21',
+               '--seed', '7', '--jobs', '1', '--no-plots']
+GOLDEN_CURVES_SHA256 = 'e1a2c291e6a308f7661f8aee4d1f810b2f73083125d5fa967b2060d28ec95305'
+"""SHA-256 of curves.csv of ``btac puddle`` with GOLDEN_ARGS, computed with the code as it
+landed. Refactoring the kernels must keep every cost, hence this file, byte for byte."""
 
 
 def run_btac(*args):
@@ -44,6 +50,14 @@ def test_end_to_end_files_and_columns(tmp_path, capsys):
     printed = capsys.readouterr().out
     assert 'trials 1-4' in printed and 'm=8 / m=4' in printed
     assert printed.strip() == (out / 'summary.txt').read_text().strip()
+
+
+def test_curves_csv_matches_golden_hash(tmp_path):
+    from btac_ros.cli import main
+    out = tmp_path / 'golden'
+    assert main(['puddle', *GOLDEN_ARGS, '--out', str(out)]) == 0
+    digest = hashlib.sha256((out / 'curves.csv').read_bytes()).hexdigest()
+    assert digest == GOLDEN_CURVES_SHA256
 
 
 def test_same_seed_same_bytes_and_jobs_invariant(tmp_path):

@@ -1,185 +1,135 @@
-"""Validated, frozen configurations of the learner and simulator nodes.
+"""Validated, frozen configuration of the learner node, for any number of joints.
 
-Each node declares one ROS parameter per :class:`Param` of its table (name, default,
-description); the values it reads build :class:`LearnerConfig` or :class:`SimulatorConfig`,
-whose validation raises :class:`ConfigError` naming the parameter. The defaults equal
-``config/learner.yaml`` and ``config/simulator.yaml`` (a test checks it).
+Each field is declared with :func:`btac_ros.core.settings.setting` (default and meaning);
+the learning rates and the task values take their defaults from the paper's settings in
+:mod:`btac_ros.core.settings`. ``LEARNER_PARAMS`` (the node's parameters, ``--help``) is
+derived from the dataclass, and ``config/learner.yaml`` is checked against it in a test.
+A bad value raises :class:`ConfigError` naming the parameter.
 """
-from dataclasses import asdict, dataclass, fields
+from dataclasses import dataclass
 import hashlib
 import json
 import math
 
-ALGORITHMS = ('btac', 'flat')
-TREE_LAYOUTS = ('alternating', 'sequential', 'factored')
+from btac_ros.core import settings as paper
+from btac_ros.core.agents import ALGORITHMS, estimate_actor_mb, STATE_CODINGS, TREE_LAYOUTS
+from btac_ros.core.settings import check, ConfigError, from_values, is_finite_number, \
+    param_table, RobotSettings, setting
+
+__all__ = ['ConfigError', 'from_values', 'LEARNER_PARAMS', 'LearnerConfig', 'MAX_JOINTS']
+
 MODES = ('lockstep', 'realtime')
 STATE_SOURCES = ('commanded', 'measured')
 ENCODER_BITS = (16, 32, 64)
-ROBOTS = ('a', 'b')
+MAX_JOINTS = 32
+_ROBOT = paper.PAPER_ROBOT
+_TASK = paper.PAPER_TASK
 
 
-class ConfigError(ValueError):
-    """A bad parameter value; ``str()`` is one line naming the parameter."""
-
-    def __init__(self, name, problem):
-        self.name = name
-        self.problem = problem
-        super().__init__(f"invalid parameter '{name}': {problem}")
-
-
-@dataclass(frozen=True)
-class Param:
-    """One node parameter: name, default value (its type is the parameter's) and meaning."""
-
-    name: str
-    default: object
-    description: str
-
-
-LEARNER_PARAMS = (
-    Param('joints', ['joint1', 'joint2'], 'joint names; order of the command array'),
-    Param('positions', 8, 'target positions per joint (paper: 8, indices 0..7)'),
-    Param('joint_low', [-0.5, -0.5], 'angle of position 0 per joint (rad); command limit'),
-    Param('joint_high', [0.5, 0.5], 'angle of the last position per joint (rad); limit'),
-    Param('mode', 'lockstep',
-          "'lockstep': one step per new observation; 'realtime': timer at control_period"),
-    Param('control_period', 0.2, 'control period in s (realtime mode timer, ROS time)'),
-    Param('algorithm', 'btac', "'btac' (binary-tree actor) or 'flat' (Boltzmann, eq. 10)"),
-    Param('tree_layout', 'alternating',
-          "'alternating' (sec. 5: joint 1, joint 2, ...), 'sequential' or 'factored'"),
-    Param('state', 'commanded',
-          "state input: 'commanded' position (paper sec. 5) or 'measured' joint angles"),
-    Param('gamma', 0.9, 'discount rate (sec. 5: 0.9)'),
-    Param('alpha_v', 0.1, 'critic learning rate (sec. 5: 0.1)'),
-    Param('alpha_pi', 0.1, 'actor learning rate (sec. 5: 0.1)'),
-    Param('lambda_v', 0.9, 'critic trace decay (sec. 5: 0.9)'),
-    Param('lambda_pi', 0.9, 'actor trace decay (sec. 5: 0.9)'),
-    Param('pulses_per_rev', 200, 'encoder pulses per wheel revolution (sec. 5: 200)'),
-    Param('wheel_diameter', 0.03, 'measuring wheel diameter in m (sec. 5: 0.03)'),
-    Param('encoder_bits', 32, 'counter width of wheel_encoder for wrap-around: 16, 32 or 64'),
-    Param('reward_min', -128, 'reward clip, lowest (sec. 5: -128)'),
-    Param('reward_max', 127, 'reward clip, highest (sec. 5: 127)'),
-    Param('max_pulses_per_step', 1000,
-          'a larger encoder change in one step is impossible: rejected, fresh transition'),
-    Param('seed', 0, 'seed of the policy sampling'),
-    Param('checkpoint_path', '', "checkpoint file (.npz); '' = no checkpoints"),
-    Param('checkpoint_interval', 500, 'steps between checkpoints (0 = only on shutdown)'),
-    Param('stale_timeout', 1.0, 'wall-clock s without joint_states or encoder -> STALE'),
-    Param('resend_timeout', 0.25, 'lockstep: wall-clock s before the last command is re-sent'),
-    Param('max_step_change', 0.0, 'largest change of a command per step in rad (0 = off)'),
-    Param('angle_tolerance', 0.2, 'measured angle further outside the limits (rad) is bad'),
-    Param('max_steps', 0, 'stop after this many steps (0 = run until shut down)'),
-    Param('steps_csv', '', "per-step log step,reward,distance_cm; '' = none"),
-    Param('summary_path', '', "JSON summary (steps, latency, counters) at exit; '' = none"),
-)
-
-SIMULATOR_PARAMS = (
-    Param('robot', 'a', "robot model: 'a' (two-link arm) or 'b' (bend + twist body)"),
-    Param('mode', 'lockstep',
-          "'lockstep': one control period per command; 'realtime': wall-clock physics"),
-    Param('control_period', 0.2, 'simulated s per command in lockstep'),
-    Param('physics_hz', 240.0, 'physics rate in Hz'),
-    Param('servo_speed', 0.0, "servo speed limit in rad/s (0 = the robot's default)"),
-    Param('seed', 0, 'seed of the start pose'),
-    Param('publish_rate', 50.0, 'realtime: joint_states and encoder rate in Hz'),
-    Param('encoder_bits', 32, 'emulated counter width of wheel_encoder: 16 or 32'),
-    Param('idle_republish', 0.5,
-          'lockstep: wall-clock s between re-publications of the last observation when idle'),
-)
-
-
-def _check(cond, name, problem):
-    if not cond:
-        raise ConfigError(name, problem)
-
-
-def _finite(x):
-    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+def _rate_doc(name):
+    return paper.doc(RobotSettings, name)
 
 
 def _positive(cfg, *names):
     for name in names:
         value = getattr(cfg, name)
-        _check(_finite(value) and value > 0, name, f'must be a finite number > 0, got {value!r}')
+        check(is_finite_number(value) and value > 0, name,
+              f'must be a finite number > 0, got {value!r}')
+
+
+def _is_int(value):
+    return isinstance(value, int) and not isinstance(value, bool)
 
 
 def _int(cfg, name, low=None):
     value = getattr(cfg, name)
-    _check(isinstance(value, int) and not isinstance(value, bool), name,
-           f'must be an integer, got {value!r}')
+    check(_is_int(value), name, f'must be an integer, got {value!r}')
     if low is not None:
-        _check(value >= low, name, f'must be >= {low}, got {value}')
+        check(value >= low, name, f'must be >= {low}, got {value}')
 
 
 def _choice(cfg, name, choices):
     value = getattr(cfg, name)
-    _check(value in choices, name, f'must be one of {", ".join(map(repr, choices))}, '
-           f'got {value!r}')
+    check(value in choices, name, f'must be one of {", ".join(map(repr, choices))}, '
+          f'got {value!r}')
 
 
 def _rate(cfg, name):
     value = getattr(cfg, name)
-    _check(_finite(value) and 0.0 <= value <= 1.0, name, f'must lie in [0, 1], got {value!r}')
+    check(is_finite_number(value) and 0.0 <= value <= 1.0, name,
+          f'must lie in [0, 1], got {value!r}')
 
 
 @dataclass(frozen=True)
 class LearnerConfig:
-    """Learner node settings (see ``LEARNER_PARAMS`` for the meaning of each field)."""
+    """Learner node settings; each field's metadata holds its meaning."""
 
-    joints: tuple = ('joint1', 'joint2')
-    positions: int = 8
-    joint_low: tuple = (-0.5, -0.5)
-    joint_high: tuple = (0.5, 0.5)
-    mode: str = 'lockstep'
-    control_period: float = 0.2
-    algorithm: str = 'btac'
-    tree_layout: str = 'alternating'
-    state: str = 'commanded'
-    gamma: float = 0.9
-    alpha_v: float = 0.1
-    alpha_pi: float = 0.1
-    lambda_v: float = 0.9
-    lambda_pi: float = 0.9
-    pulses_per_rev: int = 200
-    wheel_diameter: float = 0.03
-    encoder_bits: int = 32
-    reward_min: int = -128
-    reward_max: int = 127
-    max_pulses_per_step: int = 1000
-    seed: int = 0
-    checkpoint_path: str = ''
-    checkpoint_interval: int = 500
-    stale_timeout: float = 1.0
-    resend_timeout: float = 0.25
-    max_step_change: float = 0.0
-    angle_tolerance: float = 0.2
-    max_steps: int = 0
-    steps_csv: str = ''
-    summary_path: str = ''
+    joints: tuple = setting(('joint1', 'joint2'),
+                            f'joint names (1 to {MAX_JOINTS}); order of the command array')
+    positions: int = setting(_TASK.positions,
+                             'target positions per joint: one integer for all joints or one '
+                             'per joint, each >= 2 (sec. 5: 8)')
+    joint_low: tuple = setting((-0.5, -0.5),
+                               'angle of position 0 per joint (rad); command limit')
+    joint_high: tuple = setting((0.5, 0.5),
+                                'angle of the last position per joint (rad); command limit')
+    mode: str = setting('lockstep', "'lockstep': one step per new observation; 'realtime': "
+                                    'one step per control_period')
+    control_period: float = setting(_TASK.control_period,
+                                    'control period in s (sec. 5: about 0.2 s)')
+    algorithm: str = setting('btac', "'btac' (binary-tree actor), 'flat' (Boltzmann over joint "
+                                     "actions, eq. 10) or 'flat-factored' (one per joint)")
+    tree_layout: str = setting('alternating',
+                               "'alternating' (sec. 5: joint 1, 2, ..., N, 1, ...), "
+                               "'sequential' or 'factored' (one tree per joint, sec. 6)")
+    state_coding: str = setting('auto', "state features: 'tiles' (Fig. 6 grids 1..7 over all "
+                                        "joints), 'hashed' or 'pairs'; 'auto' = tiles for up "
+                                        'to 2 joints, else pairs')
+    state: str = setting('commanded', "state input: 'commanded' position (sec. 5) or "
+                                      "'measured' joint angles")
+    gamma: float = setting(_ROBOT.gamma, _rate_doc('gamma'), live=True)
+    alpha_v: float = setting(_ROBOT.alpha_v, _rate_doc('alpha_v'), live=True)
+    alpha_pi: float = setting(_ROBOT.alpha_pi, _rate_doc('alpha_pi'), live=True)
+    lambda_v: float = setting(_ROBOT.lambda_v, _rate_doc('lambda_v'), live=True)
+    lambda_pi: float = setting(_ROBOT.lambda_pi, _rate_doc('lambda_pi'), live=True)
+    pulses_per_rev: int = setting(_TASK.pulses_per_rev,
+                                  paper.doc(paper.RobotTask, 'pulses_per_rev'))
+    wheel_diameter: float = setting(_TASK.wheel_diameter,
+                                    paper.doc(paper.RobotTask, 'wheel_diameter'))
+    encoder_bits: int = setting(32, 'counter width of wheel_encoder for wrap-around: 16, 32 '
+                                    'or 64')
+    reward_min: int = setting(_TASK.reward_min, paper.doc(paper.RobotTask, 'reward_min'))
+    reward_max: int = setting(_TASK.reward_max, paper.doc(paper.RobotTask, 'reward_max'))
+    max_pulses_per_step: int = setting(1000, 'a larger encoder change in one step is '
+                                             'impossible: rejected, fresh transition')
+    seed: int = setting(0, 'seed of the policy sampling')
+    checkpoint_path: str = setting('', "checkpoint file (.npz); '' = no checkpoints")
+    checkpoint_interval: int = setting(500, 'steps between checkpoints (0 = only on '
+                                            'shutdown)', live=True)
+    stale_timeout: float = setting(1.0, 'wall-clock s without joint_states or encoder -> '
+                                        'STALE', live=True)
+    resend_timeout: float = setting(0.25, 'lockstep: wall-clock s before the last command '
+                                          'is re-sent', live=True)
+    max_step_change: float = setting(0.0, 'largest change of a command per step in rad '
+                                          '(0 = off)', live=True)
+    angle_tolerance: float = setting(0.2, 'measured angle further outside the limits (rad) '
+                                          'is bad', live=True)
+    max_actor_mb: float = setting(1024.0, 'largest estimated actor memory (weights and '
+                                          'traces) in MB; a larger layout is refused')
+    max_steps: int = setting(0, 'stop after this many steps (0 = run until shut down)')
+    steps_csv: str = setting('', "per-step log step,reward,distance_cm; '' = none")
+    summary_path: str = setting('', "JSON summary (steps, latency, counters) at exit; '' = "
+                                    'none')
 
     def __post_init__(self):
-        joints = tuple(self.joints) if isinstance(self.joints, (list, tuple)) else None
-        _check(joints is not None and len(joints) == 2, 'joints',
-               f'must be a list of 2 joint names, got {self.joints!r}')
-        _check(all(isinstance(j, str) and j for j in joints) and len(set(joints)) == 2,
-               'joints', f'must be 2 distinct non-empty names, got {list(joints)}')
-        object.__setattr__(self, 'joints', joints)
-        _int(self, 'positions', 2)
-        for name in ('joint_low', 'joint_high'):
-            value = getattr(self, name)
-            ok = isinstance(value, (list, tuple)) and len(value) == 2 and all(map(_finite, value))
-            _check(ok, name, f'must be 2 finite angles in rad, got {value!r}')
-            object.__setattr__(self, name, tuple(float(v) for v in value))
-        for j in range(2):
-            _check(self.joint_low[j] < self.joint_high[j], 'joint_high',
-                   f'must exceed joint_low for joint {j + 1}, got {self.joint_high[j]} <= '
-                   f'{self.joint_low[j]}')
+        self._check_joints()
         _choice(self, 'mode', MODES)
         _choice(self, 'algorithm', ALGORITHMS)
         _choice(self, 'tree_layout', TREE_LAYOUTS)
+        _choice(self, 'state_coding', STATE_CODINGS)
         _choice(self, 'state', STATE_SOURCES)
         _positive(self, 'control_period', 'alpha_v', 'alpha_pi', 'wheel_diameter',
-                  'stale_timeout', 'resend_timeout', 'angle_tolerance')
+                  'stale_timeout', 'resend_timeout', 'angle_tolerance', 'max_actor_mb')
         for name in ('gamma', 'lambda_v', 'lambda_pi'):
             _rate(self, name)
         _int(self, 'pulses_per_rev', 1)
@@ -187,16 +137,74 @@ class LearnerConfig:
         _choice(self, 'encoder_bits', ENCODER_BITS)
         _int(self, 'reward_min')
         _int(self, 'reward_max')
-        _check(self.reward_min < self.reward_max, 'reward_max',
-               f'must exceed reward_min, got {self.reward_max} <= {self.reward_min}')
+        check(self.reward_min < self.reward_max, 'reward_max',
+              f'must exceed reward_min, got {self.reward_max} <= {self.reward_min}')
         _int(self, 'max_pulses_per_step', 1)
         _int(self, 'seed', 0)
         _int(self, 'checkpoint_interval', 0)
         _int(self, 'max_steps', 0)
-        _check(_finite(self.max_step_change) and self.max_step_change >= 0, 'max_step_change',
-               f'must be a finite number >= 0 (0 = off), got {self.max_step_change!r}')
+        check(is_finite_number(self.max_step_change) and self.max_step_change >= 0,
+              'max_step_change',
+              f'must be a finite number >= 0 (0 = off), got {self.max_step_change!r}')
         for name in ('checkpoint_path', 'steps_csv', 'summary_path'):
-            _check(isinstance(getattr(self, name), str), name, 'must be a string')
+            check(isinstance(getattr(self, name), str), name, 'must be a string')
+        mb = self.actor_mb
+        check(mb <= self.max_actor_mb, 'max_actor_mb',
+              f'{self.algorithm} ({self.tree_layout}) over {self.n_joints} joints needs an '
+              f'estimated {mb:.0f} MB of actor memory, above max_actor_mb = '
+              f'{self.max_actor_mb:g}')
+
+    def _check_joints(self):
+        joints = self.joints
+        check(isinstance(joints, (list, tuple)) and 1 <= len(joints) <= MAX_JOINTS, 'joints',
+              f'must be a list of 1 to {MAX_JOINTS} joint names, got {joints!r}')
+        check(all(isinstance(j, str) and j for j in joints), 'joints',
+              f'must be non-empty names, got {list(joints)}')
+        dup = sorted({j for j in joints if list(joints).count(j) > 1})
+        check(not dup, 'joints', f'must be distinct, got {dup} more than once')
+        n = len(joints)
+        object.__setattr__(self, 'joints', tuple(joints))
+        positions = self.positions
+        if _is_int(positions):
+            positions = (positions,) * n
+        check(isinstance(positions, (list, tuple)) and all(map(_is_int, positions)),
+              'positions', f'must be an integer or a list of integers, got {positions!r}')
+        check(len(positions) == n, 'positions',
+              f'must give one value per joint ({n}), got {len(positions)}')
+        check(all(p >= 2 for p in positions), 'positions',
+              f'must be >= 2 per joint, got {list(positions)}')
+        object.__setattr__(self, 'positions', tuple(positions))
+        for name in ('joint_low', 'joint_high'):
+            value = getattr(self, name)
+            check(isinstance(value, (list, tuple)) and all(map(is_finite_number, value)),
+                  name, f'must be a list of finite angles in rad, got {value!r}')
+            check(len(value) == n, name,
+                  f'must give one angle per joint ({n}), got {len(value)}')
+            object.__setattr__(self, name, tuple(float(v) for v in value))
+        for j in range(n):
+            check(self.joint_low[j] < self.joint_high[j], 'joint_high',
+                  f'must exceed joint_low for joint {j + 1}, got {self.joint_high[j]} <= '
+                  f'{self.joint_low[j]}')
+
+    @property
+    def n_joints(self):
+        """Return the number of joints N."""
+        return len(self.joints)
+
+    @property
+    def coding(self):
+        """Return the state coding in use ('auto' resolved)."""
+        if self.state_coding != 'auto':
+            return self.state_coding
+        return 'tiles' if self.n_joints <= 2 else 'pairs'
+
+    @property
+    def actor_mb(self):
+        """Return the estimated actor memory (weights and traces) in MB."""
+        from btac_ros.core.agents import make_coder
+        coder = make_coder(self.coding, self.positions)
+        return estimate_actor_mb(self.algorithm, self.tree_layout, self.positions,
+                                 coder.n_features)
 
     @property
     def metres_per_pulse(self):
@@ -210,56 +218,11 @@ class LearnerConfig:
         and paths may change between runs.
         """
         keys = ('joints', 'positions', 'joint_low', 'joint_high', 'algorithm',
-                'tree_layout', 'state')
+                'tree_layout', 'state', 'state_coding')
         blob = json.dumps({k: getattr(self, k) for k in keys}, sort_keys=True)
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
-    def as_dict(self):
-        """Return the fields as a plain dict (lists for tuples)."""
-        return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
 
-
-@dataclass(frozen=True)
-class SimulatorConfig:
-    """Simulator node settings (see ``SIMULATOR_PARAMS`` for the meaning of each field)."""
-
-    robot: str = 'a'
-    mode: str = 'lockstep'
-    control_period: float = 0.2
-    physics_hz: float = 240.0
-    servo_speed: float = 0.0
-    seed: int = 0
-    publish_rate: float = 50.0
-    encoder_bits: int = 32
-    idle_republish: float = 0.5
-
-    def __post_init__(self):
-        _choice(self, 'robot', ROBOTS)
-        _choice(self, 'mode', MODES)
-        _positive(self, 'control_period', 'physics_hz', 'publish_rate', 'idle_republish')
-        n_sub = self.control_period * self.physics_hz
-        _check(abs(n_sub - round(n_sub)) < 1e-6 and round(n_sub) >= 1, 'control_period',
-               f'times physics_hz must be a whole number of physics steps, got {n_sub:g}')
-        _check(_finite(self.servo_speed) and self.servo_speed >= 0, 'servo_speed',
-               f"must be a finite number >= 0 (0 = the robot's default), got "
-               f'{self.servo_speed!r}')
-        _int(self, 'seed', 0)
-        _int(self, 'encoder_bits')
-        _choice(self, 'encoder_bits', (16, 32))
-
-
-def from_values(cls, values):
-    """Build ``cls`` from a {name: value} dict of parameter values (ints taken as floats).
-
-    Raises ConfigError naming the first bad parameter; unknown names are a ConfigError too.
-    """
-    known = {f.name: f for f in fields(cls)}
-    kwargs = {}
-    for name, value in values.items():
-        if name not in known:
-            raise ConfigError(name, 'unknown parameter')
-        default = known[name].default
-        if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
-            value = float(value)
-        kwargs[name] = value
-    return cls(**kwargs)
+LEARNER_PARAMS = param_table(LearnerConfig)
+LIVE_PARAMS = tuple(p.name for p in LEARNER_PARAMS if p.live)
+"""The parameters a running learner takes at its next step; the rest are read-only."""

@@ -4,39 +4,30 @@ One call of :meth:`LearningController.act` is one control step of sec. 5:
 
 1. reward r_t = encoder pulses since the last step (wrap-around handled), clipped to
    [reward_min, reward_max] (sec. 5: [-128, 127]);
-2. state s_{t+1}: the two joint angles as a continuous position index
-   i = (angle - low) / (high - low) * (positions - 1), coded as u = (i + 0.5) / positions in
-   the tile box [0, 1]^2 (the same coding as ``btac robot``). ``state='commanded'`` uses the
-   last command, as the paper does ("the angular position command is used as the current
-   angle"); ``'measured'`` uses the joint states;
+2. state s_{t+1}: the N joint angles as continuous position indices
+   i_j = (angle_j - low_j) / (high_j - low_j) * (P_j - 1), coded as u_j = (i_j + 0.5) / P_j in
+   the unit box (the same coding as ``btac robot``, :func:`btac_ros.core.agents.state_point`)
+   by the configured state coder. ``state='commanded'`` uses the last command, as the paper
+   does ("the angular position command is used as the current angle"); ``'measured'`` uses
+   the joint states;
 3. ActorCritic.step(r_t, x(s_{t+1})): TD update of critic and actor (Fig. 3 steps (4)-(7))
    and the next action a_{t+1} (step (3));
-4. a_{t+1} = i1 * positions + i2 -> target angles -> SafetyFilter (joint limits, optional
-   maximum change per step) -> command.
+4. a_{t+1}, a flat row-major index over the P_1 x ... x P_N joint targets (for two joints
+   a = i1 * P_2 + i2) -> target angles -> SafetyFilter (joint limits, optional maximum
+   change per step) -> command.
 
 A step without a valid reward (first step, after a sensor gap, a simulator reset or an
 impossible encoder jump) starts a fresh transition: ActorCritic.start(x), no TD update.
 """
 import numpy as np
 
-from btac_ros.control.encoder import clip_reward, EncoderTracker
+from btac_ros.control.encoder import EncoderTracker
 from btac_ros.control.safety import SafetyFilter
 from btac_ros.core.actor_critic import ActorCritic
-from btac_ros.core.softmax_policy import SoftmaxPolicy
-from btac_ros.core.tile_coding import TileCoder
-from btac_ros.core.tree_policy import BinaryTreePolicy
+from btac_ros.core.agents import make_coder, make_policy
+from btac_ros.core.reward import clip_reward
 
-FEATURE_CACHE = 4096  # state points whose features are kept (all 64 of 'commanded')
-
-
-def make_policy(algorithm, layout, positions, n_features):
-    """Return the actor's policy over positions x positions joint targets."""
-    shape = (positions, positions)
-    if algorithm == 'flat':
-        return SoftmaxPolicy(positions * positions, n_features)
-    if layout == 'factored':
-        return BinaryTreePolicy.factored(shape, n_features)
-    return BinaryTreePolicy.grid(shape, n_features, order=layout)
+FEATURE_CACHE = 4096  # state points whose features are kept (all 64 of 'commanded' at N = 2)
 
 
 class LearningController:
@@ -47,9 +38,10 @@ class LearningController:
         self.positions = cfg.positions
         self.low = np.array(cfg.joint_low)
         self.high = np.array(cfg.joint_high)
-        self.target_angles = np.linspace(self.low, self.high, cfg.positions, axis=1)
-        self.coder = TileCoder()
-        self._low, self._high = tuple(cfg.joint_low), tuple(cfg.joint_high)
+        self.target_angles = [np.linspace(lo, hi, p)
+                              for lo, hi, p in zip(cfg.joint_low, cfg.joint_high, cfg.positions)]
+        self.coder = make_coder(cfg.coding, cfg.positions)
+        self._limits = tuple(zip(cfg.joint_low, cfg.joint_high, cfg.positions))
         self._features = {}
         policy = make_policy(cfg.algorithm, cfg.tree_layout, cfg.positions,
                              self.coder.n_features)
@@ -77,10 +69,12 @@ class LearningController:
 
     # -- one step ------------------------------------------------------------------------
     def state_point(self, angles):
-        """Return the tile-box point u = (i + 0.5) / positions of joint ``angles`` (rad)."""
-        top = self.positions - 1
-        return tuple((min(max((float(a) - lo) / (hi - lo) * top, 0.0), top) + 0.5)
-                     / self.positions for a, lo, hi in zip(angles, self._low, self._high))
+        """Return the unit-box point u_j = (i_j + 0.5) / P_j of joint ``angles`` (rad).
+
+        i_j is the continuous position index of angle_j, clipped to [0, P_j - 1].
+        """
+        return tuple((min(max((float(a) - lo) / (hi - lo) * (p - 1), 0.0), p - 1) + 0.5) / p
+                     for a, (lo, hi, p) in zip(angles, self._limits))
 
     def features(self, angles):
         """Return the sparse tile features of joint ``angles`` (cached per state point)."""
@@ -93,14 +87,14 @@ class LearningController:
         return x
 
     def action_angles(self, action):
-        """Return the target angles (rad) of flat action ``action`` = i1 * positions + i2."""
-        i1, i2 = divmod(int(action), self.positions)
-        return np.array([self.target_angles[0, i1], self.target_angles[1, i2]])
+        """Return the target angles (rad) of flat row-major ``action`` over the joint grid."""
+        index = np.unravel_index(int(action), self.positions)
+        return np.array([t[i] for t, i in zip(self.target_angles, index)])
 
     def act(self, count, measured):
         """Run one control step on encoder ``count`` and ``measured`` angles.
 
-        Returns (command float64[2], reward or None, pulses or None); reward is None for a
+        Returns (command float64[N], reward or None, pulses or None); reward is None for a
         fresh transition (no TD update).
         """
         pulses = self.encoder.update(count)
@@ -121,6 +115,17 @@ class LearningController:
         # from the sampled action; the eligibility stays that of the sampled action.
         self.command = self.safety(self.action_angles(action), reference=measured)
         return self.command, reward, pulses
+
+    def apply_live(self, cfg):
+        """Take the live settings of ``cfg`` (rates, step limit) from the next step on."""
+        agent = self.agent
+        agent.alpha_pi = cfg.alpha_pi
+        agent.lambda_pi = cfg.lambda_pi
+        agent.critic.alpha_v = cfg.alpha_v
+        agent.critic.lambda_v = cfg.lambda_v
+        agent.gamma = agent.critic.gamma = cfg.gamma
+        self.safety.max_step = cfg.max_step_change
+        self.cfg = cfg
 
     def interrupt(self):
         """End the current transition (sensor gap, reset): the next step starts fresh."""

@@ -28,7 +28,7 @@ import time
 
 import numpy as np
 
-from btac_ros.robots.encoder import WheelEncoder
+from btac_ros.robots.wheel import MeasuringWheel
 
 ALGORITHMS = ('btac', 'flat')
 REFERENCES = ('random',)  # optional: uniformly random actions, for comparison
@@ -37,7 +37,7 @@ PAPER = {'gamma': 0.9, 'alpha_pi': 0.1, 'alpha_v': 0.1, 'lambda_v': 0.9, 'lambda
 SPEED_WINDOW = 200  # steps of the trailing window that defines "gait speed at step t"
 LAST = 1000  # the summary's "distance over the last 1000 steps"
 POSITIONS = 8
-CM_PER_PULSE = WheelEncoder().metres_per_pulse * 100.0  # 0.0471 cm
+CM_PER_PULSE = MeasuringWheel().metres_per_pulse * 100.0  # 0.0471 cm
 # Rough CPU ms per step (benchmarks/bench_robot.py), only to start the longest tasks first.
 STEP_COST_MS = {'a': 1.25, 'b': 1.45, 'btac': 0.07, 'flat': 0.085, 'random': 0.0, 'gait': 0.0}
 # Worker processes run one single-threaded simulation each: BLAS thread pools on 2-vectors

@@ -1,10 +1,11 @@
-"""PyBullet simulation of the paper's two 2-d.o.f. crawling robots (sec. 5, Fig. 13).
+"""PyBullet simulation of the crawling robots: the paper's A and B (sec. 5, Fig. 13) and C.
 
-``CrawlerSim`` loads Robot A (a box body with a two-link arm) or Robot B (two boxes joined by
-a bend joint and a twist joint) from the URDF files shipped in ``btac_ros/robots/urdf``,
-drives the two joints as hobby servos (:mod:`btac_ros.robots.servo`) and counts the pulses
-of the 3 cm measuring wheel (:mod:`btac_ros.robots.encoder`). One physics client per
-instance, DIRECT by default (``gui=True`` opens a window for a person to watch).
+``CrawlerSim`` loads a robot of :mod:`btac_ros.robots.models` (Robot A: a box body with a
+two-link arm; Robot B: two boxes joined by a bend and a twist joint; Robot C: a quadruped with
+8 servos) from the URDF files shipped in ``btac_ros/robots/urdf``, drives its N joints as
+hobby servos (:mod:`btac_ros.robots.servo`) and counts the pulses of the 3 cm measuring wheel
+(:mod:`btac_ros.robots.wheel`). One physics client per instance, DIRECT by default
+(``gui=True`` opens a window for a person to watch).
 """
 import contextlib
 import math
@@ -14,14 +15,12 @@ import time
 
 import numpy as np
 
-from btac_ros.robots.encoder import WheelEncoder
+from btac_ros.robots.models import check_robot, model, ROBOTS
 from btac_ros.robots.servo import ServoConfig
+from btac_ros.robots.wheel import MeasuringWheel
 
 __all__ = ['ServoConfig', 'CrawlerSim', 'ROBOTS', 'default_servo', 'default_urdf']
 
-URDF_DIR = pathlib.Path(__file__).resolve().parent / 'urdf'
-ROBOTS = ('a', 'b')
-JOINT_NAMES = ('joint1', 'joint2')
 FLOOR_FRICTION = 1.0  # Bullet multiplies the two bodies' frictions: the link's value counts.
 SETTLE_TIME = 0.5  # s of physics after reset so the robot rests on the floor at time 0
 # Solver settings: pyramid friction and 10 iterations cost about a third of PyBullet's
@@ -33,30 +32,17 @@ CONE_FRICTION = 0
 # the heading turns little in 33 ms, so this is as good as every step and cheaper.
 # One stepSimulation call runs these 8 steps (PyBullet's numSubSteps), which saves 7 of 8
 # Python-to-server round trips; each internal step is still 1 / physics_hz.
-ENCODER_SUBSTEPS = 8
-
-_DEFAULT_SERVOS = {
-    # joint1 = shoulder (positive = tip down), joint2 = elbow (positive = tip back).
-    'a': ServoConfig(low=(-0.5, -0.5), high=(0.5, 0.5), max_speed=2.5),
-    # joint1 = bend (positive = middle up), joint2 = twist (positive = front rolls left).
-    'b': ServoConfig(low=(-0.2, -0.5), high=(0.8, 0.5), max_speed=2.5),
-}
+WHEEL_SUBSTEPS = 8
 
 
 def default_servo(robot):
-    """Return the default :class:`ServoConfig` of ``robot`` ('a' or 'b')."""
-    return _DEFAULT_SERVOS[_check_robot(robot)]
+    """Return the default :class:`ServoConfig` of ``robot`` (one of :data:`ROBOTS`)."""
+    return model(robot).servo
 
 
 def default_urdf(robot):
-    """Return the path of the URDF file shipped for ``robot`` ('a' or 'b')."""
-    return URDF_DIR / f'robot_{_check_robot(robot)}.urdf'
-
-
-def _check_robot(robot):
-    if robot not in ROBOTS:
-        raise ValueError(f"robot must be 'a' or 'b', got {robot!r}")
-    return robot
+    """Return the path of the URDF file shipped for ``robot`` (one of :data:`ROBOTS`)."""
+    return model(robot).urdf
 
 
 @contextlib.contextmanager
@@ -81,12 +67,13 @@ with _quiet_stderr():
 
 
 class CrawlerSim:
-    """One simulated crawler: PyBullet physics, two hobby servos, a measuring wheel.
+    """One simulated crawler: PyBullet physics, N hobby servos, a measuring wheel.
 
     Parameters
     ----------
-    robot : {'a', 'b'}
-        Robot A (two-link arm) or Robot B (bend + twist body).
+    robot : {'a', 'b', 'c'}
+        Robot A (two-link arm), Robot B (bend + twist body) or Robot C (quadruped, 8 joints);
+        :data:`ROBOTS`.
     control_period : float
         Length of one control step in s (paper: about 0.2 s).
     physics_hz : float
@@ -99,13 +86,15 @@ class CrawlerSim:
         Open a PyBullet GUI window instead of DIRECT mode; the simulation then runs in real
         time so a person can watch.
     urdf_path : path or None
-        Robot model; None takes the shipped ``robot_<robot>.urdf``.
+        Robot model; None takes the shipped ``robot_<robot>.urdf``. It must have the
+        robot's joints (:attr:`joint_names`).
 
     """
 
     def __init__(self, robot='a', *, control_period=0.2, physics_hz=240, servo=None, seed=0,
                  gui=False, urdf_path=None):
-        self.robot = _check_robot(robot)
+        self.robot = check_robot(robot)
+        self.model = model(robot)
         for name, value in (('control_period', control_period), ('physics_hz', physics_hz)):
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f'{name} must be a finite number > 0, got {value!r}')
@@ -117,6 +106,9 @@ class CrawlerSim:
             servo = default_servo(robot)
         if not isinstance(servo, ServoConfig):
             raise ValueError(f'servo must be a ServoConfig or None, got {type(servo).__name__}')
+        if servo.n_joints != self.model.n_joints:
+            raise ValueError(f'servo has {servo.n_joints} joint range(s); robot {robot} has '
+                             f'{self.model.n_joints} joints')
         path = pathlib.Path(urdf_path) if urdf_path is not None else default_urdf(robot)
         if not path.is_file():
             raise FileNotFoundError(f'URDF file not found: {path}')
@@ -125,11 +117,12 @@ class CrawlerSim:
         self.substeps_per_period = int(round(n_sub))
         self.servo = servo
         self.urdf_path = path
-        self.encoder = WheelEncoder()
+        self.wheel = MeasuringWheel()
         self._rng = np.random.default_rng(seed)
         self.gui = bool(gui)
         self._wall0 = None
         self._angles = servo.position_angles()
+        self._rows = np.arange(servo.n_joints)
         self._targets = self._angles[:, 0].copy()
         with _quiet_stderr():
             self._cid = pb.connect(pb.GUI if gui else pb.DIRECT)
@@ -143,7 +136,7 @@ class CrawlerSim:
             self.close()
             raise
         self.sim_time = 0.0
-        self._index = np.zeros(2, dtype=np.int64)
+        self._index = np.zeros(self.model.n_joints, dtype=np.int64)
         self.reset()
 
     # -- model --------------------------------------------------------------------------
@@ -156,7 +149,7 @@ class CrawlerSim:
         pb.setPhysicsEngineParameter(numSolverIterations=SOLVER_ITERATIONS,
                                      enableConeFriction=CONE_FRICTION, physicsClientId=cid)
         self._chunk = None
-        self._set_chunk(ENCODER_SUBSTEPS)
+        self._set_chunk(WHEEL_SUBSTEPS)
         plane = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=cid)
         # The floor as a static rigid body, not a zero-link multibody: same contacts, about
         # 10 % less solver work per step (identical trajectories, measured).
@@ -177,12 +170,13 @@ class CrawlerSim:
             # Turn off PyBullet's default velocity motors (they act as joint friction).
             pb.setJointMotorControl2(self._body, j, pb.VELOCITY_CONTROL, force=0,
                                      physicsClientId=cid)
-        missing = [n for n in JOINT_NAMES if n not in names]
+        wanted = self.model.joint_names
+        missing = [n for n in wanted if n not in names]
         if missing:
             raise ValueError(f'URDF {self.urdf_path} lacks joint(s) {missing}')
-        self._joints = [names[n][0] for n in JOINT_NAMES]
-        self._urdf_limits = (np.array([names[n][1] for n in JOINT_NAMES]),
-                             np.array([names[n][2] for n in JOINT_NAMES]))
+        self._joints = [names[n][0] for n in wanted]
+        self._urdf_limits = (np.array([names[n][1] for n in wanted]),
+                             np.array([names[n][2] for n in wanted]))
 
     def _check_model(self):
         low, high = self._urdf_limits
@@ -195,42 +189,51 @@ class CrawlerSim:
     # -- contract API -------------------------------------------------------------------
     @property
     def joint_names(self):
-        """Return the URDF names of the two servo joints."""
-        return JOINT_NAMES
+        """Return the URDF names of the N servo joints (tuple of str, the robot's order)."""
+        return self.model.joint_names
+
+    @property
+    def n_joints(self):
+        """Return the number of servo joints N."""
+        return self.model.n_joints
 
     @property
     def joint_limits(self):
-        """Return (low float64[2], high float64[2]): the servo range in rad."""
+        """Return (low float64[N], high float64[N]): the servo range in rad."""
         return np.array(self.servo.low), np.array(self.servo.high)
 
     @property
     def position_angles(self):
-        """Return the target angles, float64[2, positions] (rad)."""
+        """Return the target angles, float64[N, positions] (rad)."""
         return self._angles.copy()
+
+    def index_angles(self, index):
+        """Return the target angles, float64[N], of the N joint indices ``index``."""
+        return self._angles[self._rows, index]
 
     @property
     def start_index(self):
-        """Return the index pair (int64[2]) of the start pose of the last reset."""
+        """Return the joint indices (int64[N]) of the start pose of the last reset."""
         return self._index.copy()
 
     def reset(self, seed=None, start_index=None):
-        """Put the robot at the start pose, at rest on the floor, encoder and clock at zero.
+        """Put the robot at the start pose, at rest on the floor, wheel and clock at zero.
 
-        The start pose is the index pair ``start_index`` or, if None, one drawn uniformly from
-        the 8 x 8 pairs with the generator (re-seeded by ``seed`` when given). The world is
-        rebuilt from the URDF each time, so runs with the same seed are identical.
+        The start pose is the N joint indices ``start_index`` or, if None, drawn uniformly
+        (each joint independently) with the generator (re-seeded by ``seed`` when given). The
+        world is rebuilt from the URDF each time, so runs with the same seed are identical.
         """
         if seed is not None:
             self._rng = np.random.default_rng(seed)
         if start_index is None:
-            index = self._rng.integers(0, self.servo.positions, size=2)
+            index = self._rng.integers(0, self.servo.positions, size=self.n_joints)
         else:
             index = np.asarray(start_index)
             self.servo.index_to_angle(index)  # validates
         self._index = np.asarray(index, dtype=np.int64)
         self._build_world()
         cid, body = self._cid, self._body
-        start = self._angles[(0, 1), self._index]
+        start = self.index_angles(self._index)
         for j, q in zip(self._joints, start):
             pb.resetJointState(body, j, q, 0.0, physicsClientId=cid)
         # Lift the body until its lowest point is 1 mm above the floor, then let it settle.
@@ -242,25 +245,25 @@ class CrawlerSim:
         self._targets = start.copy()
         self._command()
         self._physics(int(round(SETTLE_TIME * self.physics_hz)), roll=False)
-        self.encoder.reset()
+        self.wheel.reset()
         self._last_xy, self._last_heading = self._pose2d()
         self.sim_time = 0.0
         self._wall0 = None
 
     def set_targets(self, angles_rad):
-        """Command the servos to ``angles_rad`` (float64[2], within :attr:`joint_limits`)."""
-        # Plain floats: numpy's checks on a 2-vector cost more than the two motor commands.
+        """Command the servos to ``angles_rad`` (float64[N], within :attr:`joint_limits`)."""
+        # Plain floats: numpy's checks on a short vector cost more than the motor commands.
         a = np.asarray(angles_rad, dtype=np.float64)
-        if a.shape != (2,):
-            raise ValueError(f'angles_rad must have shape (2,), got {a.shape}')
-        q1, q2 = float(a[0]), float(a[1])
-        if not (math.isfinite(q1) and math.isfinite(q2)):
+        if a.shape != (self.n_joints,):
+            raise ValueError(f'angles_rad must have shape ({self.n_joints},), got {a.shape}')
+        q = a.tolist()
+        if not all(map(math.isfinite, q)):
             raise ValueError(f'angles_rad must be finite, got {a}')
-        (lo1, lo2), (hi1, hi2) = self.servo.low, self.servo.high
-        if not (lo1 - 1e-9 <= q1 <= hi1 + 1e-9 and lo2 - 1e-9 <= q2 <= hi2 + 1e-9):
+        low, high = self.servo.low, self.servo.high
+        if not all(lo - 1e-9 <= x <= hi + 1e-9 for x, lo, hi in zip(q, low, high)):
             raise ValueError(f'angles_rad {a} outside the joint limits '
                              f'[{self.servo.low}, {self.servo.high}]')
-        self._targets = (min(max(q1, lo1), hi1), min(max(q2, lo2), hi2))
+        self._targets = tuple(min(max(x, lo), hi) for x, lo, hi in zip(q, low, high))
         self._command()
 
     def advance(self, n_substeps=1):
@@ -276,24 +279,24 @@ class CrawlerSim:
             time.sleep(max(0.0, self._wall0 + self.sim_time - time.monotonic()))
 
     def step_period(self, angles_rad):
-        """Command ``angles_rad`` and run one control period; return the encoder count."""
+        """Command ``angles_rad`` and run one control period; return the wheel's count."""
         self.set_targets(angles_rad)
         self.advance(self.substeps_per_period)
-        return self.encoder.count
+        return self.wheel.count
 
     def joint_positions(self):
-        """Return the measured joint angles, float64[2] (rad)."""
+        """Return the measured joint angles, float64[N] (rad)."""
         states = pb.getJointStates(self._body, self._joints, physicsClientId=self._cid)
         return np.array([s[0] for s in states])
 
     def joint_velocities(self):
-        """Return the measured joint speeds, float64[2] (rad/s)."""
+        """Return the measured joint speeds, float64[N] (rad/s)."""
         states = pb.getJointStates(self._body, self._joints, physicsClientId=self._cid)
         return np.array([s[1] for s in states])
 
     def encoder_count(self):
         """Return the cumulative wheel pulse count (unbounded int)."""
-        return self.encoder.count
+        return self.wheel.count
 
     def base_pose(self):
         """Return (position float64[3] m, quaternion float64[4] xyzw) of the base link."""
@@ -320,7 +323,7 @@ class CrawlerSim:
 
     # -- internals ----------------------------------------------------------------------
     def _command(self):
-        """Send the position targets to the two servo motors (speed and torque limited)."""
+        """Send the position targets to the N servo motors (speed and torque limited)."""
         # PyBullet caps a motor's impulse per internal step at force * (the time step set by
         # setTimeStep), here chunk / physics_hz: dividing by the chunk keeps the cap at
         # max_torque / physics_hz, i.e. the torque limit at max_torque (tested against one
@@ -341,10 +344,10 @@ class CrawlerSim:
                 self._command()
 
     def _physics(self, n, roll):
-        """Run ``n`` physics steps in chunks of ENCODER_SUBSTEPS, rolling the wheel after each."""
+        """Run ``n`` physics steps in chunks of WHEEL_SUBSTEPS, rolling the wheel after each."""
         cid = self._cid
         while n > 0:
-            chunk = min(n, ENCODER_SUBSTEPS)
+            chunk = min(n, WHEEL_SUBSTEPS)
             self._set_chunk(chunk)
             pb.stepSimulation(physicsClientId=cid)
             n -= chunk
@@ -357,7 +360,7 @@ class CrawlerSim:
         (x1, y1), (hx1, hy1) = self._last_xy, self._last_heading = self._pose2d()
         hx, hy = hx0 + hx1, hy0 + hy1
         norm = math.hypot(hx, hy) or 1.0
-        self.encoder.roll(((x1 - x0) * hx + (y1 - y0) * hy) / norm)
+        self.wheel.roll(((x1 - x0) * hx + (y1 - y0) * hy) / norm)
 
     def _pose2d(self):
         """Return the base's (x, y) position and unit horizontal heading (plain floats)."""

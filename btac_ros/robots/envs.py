@@ -1,29 +1,35 @@
 """Gymnasium environments of the simulated crawlers (paper sec. 5), one per robot.
 
-Both wrap :class:`btac_ros.robots.crawler.CrawlerSim`, the same code the ROS simulator node
-wraps. Registered as ``gym.make('btac_ros.robots.envs:CrawlerA-v0')`` (and ``CrawlerB-v0``).
+All wrap :class:`btac_ros.robots.crawler.CrawlerSim`, the same code the ROS simulator node
+wraps. Registered as ``gym.make('btac_ros.robots.envs:CrawlerA-v0')`` (and ``CrawlerB-v0``,
+``CrawlerC-v0``).
 """
 import gymnasium as gym
 from gymnasium import spaces
 import numpy as np
 
+from btac_ros.core.reward import clip_reward
 from btac_ros.robots.crawler import CrawlerSim
-from btac_ros.robots.encoder import clip_pulses
+from btac_ros.robots.models import ROBOTS
 
 
 class CrawlerEnv(gym.Env):
-    """Move forward with two hobby-servo joints; reward = wheel pulses per 0.2 s step.
+    """Move forward with N hobby-servo joints; reward = wheel pulses per 0.2 s step.
+
+    N = 2 for Robots A and B (the paper's), 8 for Robot C; P = 8 positions per joint.
 
     ==================  ===================================================================
-    Observation         ``obs='index'`` (default): MultiDiscrete([8, 8]), the joint-target
-                        indices (i1, i2). ``obs='angle'``: Box(low, high, (2,), float64),
-                        the joint angles in rad. As on the paper's robots the reported joint
-                        state is the last *commanded* target; ``measured=True`` reports the
-                        measured angle instead (as the nearest index for ``obs='index'``).
-    Action              ``action='discrete'`` (default): Discrete(64), ``a = 8 * i1 + i2``
-                        (row-major, as ``BinaryTreePolicy.grid((8, 8), ...)``).
-                        ``action='multi'``: MultiDiscrete([8, 8]) = (i1, i2). Index i of a
-                        joint is the angle ``low + i * (high - low) / 7``.
+    Observation         ``obs='index'`` (default): MultiDiscrete([P] * N), the joint-target
+                        indices (i1, ..., iN). ``obs='angle'``: Box(low, high, (N,),
+                        float64), the joint angles in rad. As on the paper's robots the
+                        reported joint state is the last *commanded* target;
+                        ``measured=True`` reports the measured angle instead (as the nearest
+                        index for ``obs='index'``).
+    Action              ``action='discrete'`` (default): Discrete(P ** N), the row-major flat
+                        index of (i1, ..., iN) (N = 2: ``a = 8 * i1 + i2``, as
+                        ``BinaryTreePolicy.grid((8, 8), ...)``; N = 8: 8 ** 8 = 16.8 M).
+                        ``action='multi'``: MultiDiscrete([P] * N) = (i1, ..., iN). Index i
+                        of a joint is the angle ``low + i * (high - low) / (P - 1)``.
     Reward              Encoder pulses counted during the step (3 cm wheel, 200 pulses/rev,
                         about 0.047 cm per pulse), clipped to [-128, 127]; 0 when the body
                         does not move.
@@ -32,9 +38,9 @@ class CrawlerEnv(gym.Env):
                         physics steps at 240 Hz); a jump of more than 3 positions does not
                         finish inside one step (hidden state). PyBullet rigid-body contact
                         with Coulomb friction.
-    Start               Both joints at an index pair drawn uniformly from the 8 x 8 pairs
-                        (``np_random``; ``options={'start_index': (i1, i2)}`` fixes it),
-                        the robot at rest on the floor at the origin.
+    Start               Every joint at an index drawn uniformly from 0..P-1 (``np_random``;
+                        ``options={'start_index': (i1, ..., iN)}`` fixes them), the robot
+                        at rest on the floor at the origin.
     Episode end         Never terminated (no goal, as in the paper); truncated after
                         ``max_episode_steps`` steps (default 3000, the paper's run length).
     Info                ``pulses`` (unclipped), ``encoder_count`` (cumulative),
@@ -64,37 +70,43 @@ class CrawlerEnv(gym.Env):
         self.max_episode_steps = int(max_episode_steps)
         n = self.sim.servo.positions
         self.n_positions = n
-        self._angles = self.sim.position_angles
+        self.n_joints = k = self.sim.n_joints
+        self._shape = (n,) * k
+        self.n_actions = n ** k
         low, high = self.sim.joint_limits
         if obs == 'index':
-            self.observation_space = spaces.MultiDiscrete([n, n])
+            self.observation_space = spaces.MultiDiscrete([n] * k)
         else:
-            self.observation_space = spaces.Box(low, high, shape=(2,), dtype=np.float64)
+            self.observation_space = spaces.Box(low, high, shape=(k,), dtype=np.float64)
         if action == 'discrete':
-            self.action_space = spaces.Discrete(n * n)
+            self.action_space = spaces.Discrete(self.n_actions)
         else:
-            self.action_space = spaces.MultiDiscrete([n, n])
-        self._index = np.zeros(2, dtype=np.int64)
+            self.action_space = spaces.MultiDiscrete([n] * k)
+        self._index = np.zeros(k, dtype=np.int64)
         self._t = 0
         self._count = 0
 
     def decode_action(self, action):
-        """Return the index pair (i1, i2), int64[2], of ``action`` (ValueError if invalid)."""
-        n = self.n_positions
+        """Return the joint indices (i1, ..., iN), int64[N], of ``action`` (ValueError if bad)."""
+        n, k, top = self.n_positions, self.n_joints, self.n_actions - 1
         a = np.asarray(action)
         if self.action_mode == 'discrete':
             if a.shape != () or not np.issubdtype(a.dtype, np.integer) or \
                     isinstance(action, (bool, np.bool_)):
-                raise ValueError(f'action must be an int in 0..{n * n - 1}, got {action!r}')
+                raise ValueError(f'action must be an int in 0..{top}, got {action!r}')
             flat = int(a)
-            if not 0 <= flat < n * n:
-                raise ValueError(f'action must be an int in 0..{n * n - 1}, got {action!r}')
-            return np.array(divmod(flat, n), dtype=np.int64)
-        if a.shape != (2,) or not np.issubdtype(a.dtype, np.integer):
-            raise ValueError(f'action must be two ints in 0..{n - 1}, got {action!r}')
+            if not 0 <= flat <= top:
+                raise ValueError(f'action must be an int in 0..{top}, got {action!r}')
+            return np.array(np.unravel_index(flat, self._shape), dtype=np.int64)
+        if a.shape != (k,) or not np.issubdtype(a.dtype, np.integer):
+            raise ValueError(f'action must be {k} ints in 0..{n - 1}, got {action!r}')
         if np.any(a < 0) or np.any(a >= n):
-            raise ValueError(f'action must be two ints in 0..{n - 1}, got {action!r}')
+            raise ValueError(f'action must be {k} ints in 0..{n - 1}, got {action!r}')
         return a.astype(np.int64)
+
+    def encode_action(self, index):
+        """Return the flat (row-major) action of the joint indices ``index``."""
+        return int(np.ravel_multi_index(tuple(index), self._shape))
 
     def _observe(self):
         if self.measured:
@@ -104,21 +116,21 @@ class CrawlerEnv(gym.Env):
                 return np.clip(q, low, high)
             return self.sim.servo.angle_to_index(q)
         if self.obs_mode == 'angle':
-            return self._angles[(0, 1), self._index]
+            return self.sim.index_angles(self._index)
         return self._index.copy()
 
     def _info(self, pulses):
         return {'pulses': pulses, 'encoder_count': self._count,
-                'distance': self.sim.encoder.distance,
+                'distance': self.sim.wheel.distance,
                 'joint_positions': self.sim.joint_positions()}
 
     def reset(self, *, seed=None, options=None):
-        """Start a new run: joints at a random index pair, robot at rest at the origin.
+        """Start a new run: joints at random indices, robot at rest at the origin.
 
-        ``options={'start_index': (i1, i2)}`` starts at that index pair instead.
+        ``options={'start_index': (i1, ..., iN)}`` starts at those indices instead.
         """
         super().reset(seed=seed)
-        start = self.np_random.integers(0, self.n_positions, size=2)
+        start = self.np_random.integers(0, self.n_positions, size=self.n_joints)
         if options and options.get('start_index') is not None:
             start = options['start_index']
         self.sim.reset(start_index=start)
@@ -131,12 +143,12 @@ class CrawlerEnv(gym.Env):
         """Command the targets of ``action`` for one control period; reward = clipped pulses."""
         index = self.decode_action(action)
         self._index = index
-        count = self.sim.step_period(self._angles[(0, 1), index])
+        count = self.sim.step_period(self.sim.index_angles(index))
         pulses = count - self._count
         self._count = count
         self._t += 1
         truncated = self._t >= self.max_episode_steps
-        return self._observe(), float(clip_pulses(pulses)), False, truncated, self._info(pulses)
+        return self._observe(), float(clip_reward(pulses)), False, truncated, self._info(pulses)
 
     def render(self):
         """Nothing to do: with ``render_mode='human'`` the PyBullet window shows the robot."""
@@ -161,6 +173,18 @@ class CrawlerBEnv(CrawlerEnv):
         super().__init__('b', **kwargs)
 
 
+class CrawlerCEnv(CrawlerEnv):
+    """Robot C (quadruped, a hip and a knee per leg: 8 joints); see :class:`CrawlerEnv`."""
+
+    def __init__(self, **kwargs):
+        super().__init__('c', **kwargs)
+
+
+ENV_CLASSES = {'a': CrawlerAEnv, 'b': CrawlerBEnv, 'c': CrawlerCEnv}
+"""The env class of each robot of :data:`btac_ros.robots.models.ROBOTS`."""
+ENV_IDS = {robot: f'Crawler{robot.upper()}-v0' for robot in ROBOTS}
+"""Gymnasium id of each robot's env: {'a': 'CrawlerA-v0', ...}."""
+
 # gym.make('btac_ros.robots.envs:CrawlerA-v0') imports this module and finds these ids.
-gym.register('CrawlerA-v0', entry_point=CrawlerAEnv)
-gym.register('CrawlerB-v0', entry_point=CrawlerBEnv)
+for _robot, _cls in ENV_CLASSES.items():
+    gym.register(ENV_IDS[_robot], entry_point=_cls)

@@ -34,7 +34,7 @@ def gait_strip(robot, width=320, height=240):
         cycle = gait(robot)
         sim.reset(start_index=cycle[-1])
         for index in cycle[:4]:
-            sim.step_period(sim.position_angles[(0, 1), index])
+            sim.step_period(sim.index_angles(index))
             images.append((index, snapshot(sim, width=width, height=height)))
     return images
 
@@ -46,7 +46,7 @@ def servo_trace(robot, steps=12, every=4):
         cycle = gait(robot)
         sim.reset(start_index=cycle[-1])
         for k in range(steps):
-            target = sim.position_angles[(0, 1), cycle[k % len(cycle)]]
+            target = sim.index_angles(cycle[k % len(cycle)])
             sim.set_targets(target)
             for _ in range(sim.substeps_per_period // every):
                 sim.advance(every)

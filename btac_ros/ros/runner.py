@@ -4,7 +4,7 @@ import signal
 import sys
 
 from btac_ros.control.checkpoint import CheckpointError
-from btac_ros.control.config import ConfigError, from_values
+from btac_ros.core.settings import ConfigError, from_values
 
 
 def spin_until_stopped(executor, wrapper):

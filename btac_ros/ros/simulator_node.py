@@ -16,7 +16,7 @@ import sys
 import time
 
 from btac_ros.control import inputs
-from btac_ros.control.config import SIMULATOR_PARAMS, SimulatorConfig
+from btac_ros.robots.config import SIMULATOR_PARAMS, SimulatorConfig
 from btac_ros.control.encoder import wrap_count
 from btac_ros.control.lockstep import CommandGate, parse_tag
 

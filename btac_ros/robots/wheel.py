@@ -1,4 +1,4 @@
-"""Distance sensor of the paper's robots (sec. 5): a 3 cm wheel, 200 pulses per revolution.
+"""Measuring wheel of the paper's robots (sec. 5): a 3 cm wheel, 200 pulses per revolution.
 
 Model: an ideal wheel that always touches the floor and never slips. It rolls by the body's
 displacement along the body's heading (the horizontal projection of the body's x axis), so it
@@ -8,19 +8,14 @@ turning on the spot do not turn it.
 """
 import math
 
-PULSE_MIN = -128
-PULSE_MAX = 127
+from btac_ros.core.settings import PAPER_TASK
 
 
-def clip_pulses(pulses):
-    """Return the reward of one control step: the pulse count clipped to [-128, 127]."""
-    return max(PULSE_MIN, min(PULSE_MAX, int(pulses)))
-
-
-class WheelEncoder:
+class MeasuringWheel:
     """Cumulative pulse counter of an ideal measuring wheel."""
 
-    def __init__(self, diameter=0.03, pulses_per_rev=200):
+    def __init__(self, diameter=PAPER_TASK.wheel_diameter,
+                 pulses_per_rev=PAPER_TASK.pulses_per_rev):
         if not (math.isfinite(diameter) and diameter > 0):
             raise ValueError(f'diameter must be > 0 m, got {diameter!r}')
         if int(pulses_per_rev) != pulses_per_rev or pulses_per_rev <= 0:

@@ -1,0 +1,53 @@
+"""Validated, frozen configuration of the simulator node (ROS-free).
+
+``SIMULATOR_PARAMS`` (the node's parameters, ``--help``) is derived from the dataclass, and
+``config/simulator.yaml`` is checked against it in a test.
+"""
+from dataclasses import dataclass
+
+from btac_ros.core.settings import check, is_finite_number, PAPER_TASK, param_table, setting
+from btac_ros.robots.models import ROBOTS
+
+MODES = ('lockstep', 'realtime')
+
+
+@dataclass(frozen=True)
+class SimulatorConfig:
+    """Simulator node settings; each field's metadata holds its meaning."""
+
+    robot: str = setting('a', f'robot model: {", ".join(map(repr, ROBOTS))} (see '
+                              'btac_ros/robots/models.py)')
+    mode: str = setting('lockstep', "'lockstep': one control period per command; 'realtime': "
+                                    'wall-clock physics')
+    control_period: float = setting(PAPER_TASK.control_period,
+                                    'simulated s per command in lockstep')
+    physics_hz: float = setting(240.0, 'physics rate in Hz')
+    servo_speed: float = setting(0.0, "servo speed limit in rad/s (0 = the robot's default)")
+    seed: int = setting(0, 'seed of the start pose')
+    publish_rate: float = setting(50.0, 'realtime: joint_states and encoder rate in Hz')
+    encoder_bits: int = setting(32, 'emulated counter width of wheel_encoder: 16 or 32')
+    idle_republish: float = setting(0.5, 'lockstep: wall-clock s between re-publications of '
+                                         'the last observation when idle')
+
+    def __post_init__(self):
+        check(self.robot in ROBOTS, 'robot',
+              f'must be one of {", ".join(map(repr, ROBOTS))}, got {self.robot!r}')
+        check(self.mode in MODES, 'mode',
+              f'must be one of {", ".join(map(repr, MODES))}, got {self.mode!r}')
+        for name in ('control_period', 'physics_hz', 'publish_rate', 'idle_republish'):
+            value = getattr(self, name)
+            check(is_finite_number(value) and value > 0, name,
+                  f'must be a finite number > 0, got {value!r}')
+        n_sub = self.control_period * self.physics_hz
+        check(abs(n_sub - round(n_sub)) < 1e-6 and round(n_sub) >= 1, 'control_period',
+              f'times physics_hz must be a whole number of physics steps, got {n_sub:g}')
+        check(is_finite_number(self.servo_speed) and self.servo_speed >= 0, 'servo_speed',
+              f"must be a finite number >= 0 (0 = the robot's default), got "
+              f'{self.servo_speed!r}')
+        check(isinstance(self.seed, int) and not isinstance(self.seed, bool)
+              and self.seed >= 0, 'seed', f'must be an integer >= 0, got {self.seed!r}')
+        check(self.encoder_bits in (16, 32) and not isinstance(self.encoder_bits, bool),
+              'encoder_bits', f'must be one of 16, 32, got {self.encoder_bits!r}')
+
+
+SIMULATOR_PARAMS = param_table(SimulatorConfig)

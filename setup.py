@@ -26,6 +26,15 @@ setup(
         'tqdm>=4.66,<5',
         'pybullet>=3.2.6,<3.3',
         'PyYAML>=6.0,<7',
+        # rosbag2 (format 9, MCAP) writer and reader in pure Python: `btac record` and
+        # `btac plot` work on installs without `ros2 bag`. Pinned to the minor release:
+        # btac_ros.control.bag sets the MCAP writer's chunking through its internals.
+        'rosbags>=0.11.9,<0.12',
+        # The servo_driver node (btac_ros.drivers): the PCA9685 over I2C, the wheel encoder on
+        # GPIO or a serial line. Small and pure Python, so the mock mode runs in CI too.
+        'smbus2>=0.5,<0.7',
+        'gpiozero>=2.0,<2.1',
+        'pyserial>=3.5,<3.6',
     ],
     extras_require={
         # ROS 2 Jazzy from PyPI wheels; skipped where ROS 2 is already installed.
@@ -38,6 +47,8 @@ setup(
             'pytest>=8,<10',
             'pytest-timeout>=2.3,<3',
             'ruff==0.17.7',
+            # Checks the layer contracts in setup.cfg (test/test_lint.py).
+            'import-linter>=2.1,<3',
             'colcon-core>=0.21,<0.22',
             'colcon-ros>=0.5,<0.6',
             'colcon-common-extensions>=0.3,<0.4',
@@ -52,6 +63,7 @@ setup(
         'console_scripts': [
             'learner = btac_ros.ros.learner_node:main',
             'simulator = btac_ros.ros.simulator_node:main',
+            'servo_driver = btac_ros.ros.servo_driver_node:main',
             'btac = btac_ros.cli:main',
         ],
     },

@@ -18,7 +18,7 @@ import os
 import sys
 import time
 
-from btac_ros.core.fast import sweep
+from btac_ros.puddle import sweep
 
 
 def per_step_cost(algorithm, m, n_runs, n_trials=200):

@@ -11,8 +11,12 @@ import sys
 COMMANDS = {
     'puddle': ('btac_ros.experiments.puddle_cli', 'Reproduce the puddle-world figures.'),
     'robot': ('btac_ros.experiments.robot_cli', 'Reproduce Fig. 14 on the simulated robots.'),
+    'sweep': ('btac_ros.experiments.sweep', 'Sensitivity of the learners to their rates.'),
     'graph': ('btac_ros.experiments.graph', 'Run learner and simulator nodes as a ROS 2 graph.'),
-    'check-driver': ('btac_ros.ros.check_driver', 'Check a robot driver against the contract.'),
+    'check-driver': ('btac_ros.experiments.check_driver',
+                     'Check a robot driver against the contract.'),
+    'record': ('btac_ros.experiments.record', 'Record topics as a rosbag2 bag (MCAP).'),
+    'plot': ('btac_ros.experiments.plot', 'Learning curve and reward histogram of a bag.'),
 }
 
 

@@ -1,19 +1,21 @@
 """Tiny rclpy drivers for testing ``btac check-driver``; each ``--fault`` breaks one rule.
 
-A hobby-servo style driver: it reports the last commanded angle as the joint position
-(start: the middle of the range), publishes joint_states and wheel_encoder at ``--rate``
-and subscribes to forward_position_controller/commands.
+A hobby-servo style driver of ``--joints`` (any number, default joint1,joint2): it reports
+the last commanded angle as the joint position (start: the middle of the range), publishes
+joint_states and wheel_encoder at ``--rate`` and subscribes to
+forward_position_controller/commands.
 
 Faults:
   none            conforms to the contract
-  wrong-names     joint_states names are shoulder, elbow
+  wrong-names     joint_states names are shoulder, elbow, ... instead of --joints
   nan             joint_states positions are NaN
   silent-encoder  the wheel_encoder publisher exists but never publishes
   encoder-jump    the encoder count jumps by 100000 pulses every message
   command-qos     the command subscription is TRANSIENT_LOCAL: the learner's VOLATILE
                   publisher never matches it, so the robot would never receive a command
 
-Run: python test/fake_drivers.py --fault nan [--namespace NS]; ends on SIGINT/SIGTERM.
+Run: python test/fake_drivers.py --fault nan [--namespace NS] [--joints a,b,c]; ends on
+SIGINT/SIGTERM.
 """
 import argparse
 import math
@@ -39,16 +41,19 @@ def main():
     parser.add_argument('--rate', type=float, default=50.0)
     parser.add_argument('--low', type=float, default=-0.8)
     parser.add_argument('--high', type=float, default=0.8)
+    parser.add_argument('--joints', default='joint1,joint2')
     args = parser.parse_args()
 
     rclpy.init(args=[])
     node = rclpy.create_node('fake_driver', namespace=args.namespace)
-    names = ['shoulder', 'elbow'] if args.fault == 'wrong-names' else ['joint1', 'joint2']
-    positions = [(args.low + args.high) / 2] * 2
+    joints = args.joints.split(',')
+    names = (['shoulder', 'elbow', *(f'wrist{i}' for i in range(len(joints) - 2))]
+             [:len(joints)] if args.fault == 'wrong-names' else joints)
+    positions = [(args.low + args.high) / 2] * len(joints)
     count = [0]
 
     def on_command(msg):
-        if len(msg.data) == 2 and all(args.low <= v <= args.high for v in msg.data):
+        if len(msg.data) == len(joints) and all(args.low <= v <= args.high for v in msg.data):
             positions[:] = list(msg.data)
 
     command_qos = QoSProfile(depth=10)
@@ -63,7 +68,7 @@ def main():
         msg = JointState()
         msg.header.stamp = node.get_clock().now().to_msg()
         msg.name = names
-        msg.position = [math.nan] * 2 if args.fault == 'nan' else list(positions)
+        msg.position = [math.nan] * len(joints) if args.fault == 'nan' else list(positions)
         joint_pub.publish(msg)
         if args.fault == 'silent-encoder':
             return

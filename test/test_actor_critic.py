@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 
 from btac_ros.core.actor_critic import accumulate_actor_trace, ActorCritic
-from btac_ros.core.envs.puddle_world import PuddleWorldEnv
 from btac_ros.core.softmax_policy import SoftmaxPolicy
 from btac_ros.core.tile_coding import TileCoder
 from btac_ros.core.tree_policy import BinaryTreePolicy
+from btac_ros.puddle.env import PuddleWorldEnv
 
 
 class ScriptedRng:

@@ -1,4 +1,4 @@
-"""``btac check-driver``: pure helpers, option errors, and runs against live fake drivers."""
+"""``btac check-driver``: verdicts, option errors, and runs against live fake drivers."""
 import math
 import os
 import pathlib
@@ -9,7 +9,9 @@ import sys
 import pytest
 
 from btac_ros import cli
-from btac_ros.ros import check_driver as cd
+from btac_ros.control import driver_checks as dc
+from btac_ros.control.encoder import wrap_difference
+from btac_ros.experiments import check_driver as cd
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 FAKE = ROOT / 'test' / 'fake_drivers.py'
@@ -31,39 +33,39 @@ def table(stdout):
     return rows
 
 
-# --- pure helpers ---------------------------------------------------------------------------
+# --- verdicts (btac_ros.control.driver_checks) ------------------------------------------------
 
-def test_counter_delta_wraps_at_the_counter_width():
-    assert cd.counter_delta(65530, 4, 16) == 10          # forward over the 16-bit wrap
-    assert cd.counter_delta(4, 65530, 16) == -10
-    assert cd.counter_delta(2**31 - 3, -2**31 + 2, 32) == 5
-    assert cd.counter_delta(-2**31 + 2, 2**31 - 3, 32) == -5
-    assert cd.counter_delta(100, 40, 32) == -60
-    assert cd.counter_delta(2**31 - 1, -2**31, 64) == -(2**32 - 1)  # no wrap at 64 bits
+def test_encoder_difference_wraps_at_the_counter_width():
+    assert wrap_difference(4, 65530, 16) == 10           # forward over the 16-bit wrap
+    assert wrap_difference(65530, 4, 16) == -10
+    assert wrap_difference(-2**31 + 2, 2**31 - 3, 32) == 5
+    assert wrap_difference(2**31 - 3, -2**31 + 2, 32) == -5
+    assert wrap_difference(40, 100, 32) == -60
+    assert wrap_difference(-2**31, 2**31 - 1, 64) == -(2**32 - 1)  # no wrap at 64 bits
 
 
 def test_move_targets_stay_inside_and_head_for_the_middle():
     low, high = (-0.7, 0.0), (0.7, 0.2)
-    targets = cd.move_targets([0.69, 0.01], low, high, 0.1)
+    targets = dc.move_targets([0.69, 0.01], low, high, 0.1)
     assert targets[0] == pytest.approx(0.59)              # near the top: moves down
     assert targets[1] == pytest.approx(0.06)              # range/4 = 0.05 caps the step
-    for t, lo, hi in zip(cd.move_targets([0.7, 0.2], low, high, 5.0), low, high):
+    for t, lo, hi in zip(dc.move_targets([0.7, 0.2], low, high, 5.0), low, high):
         assert lo <= t <= hi
 
 
 def test_encoder_stats_flags_an_impossible_jump_but_not_a_wrap():
-    stats = cd.EncoderStats(16, max_pulse_rate=2000.0)
+    stats = dc.EncoderStats(16, max_pulse_rate=2000.0)
     for i, count in enumerate((65530, 65534, 2, 6)):        # wraps, 4 pulses per 20 ms
         stats.add(i * 0.02, count)
     assert stats.jumps == [] and stats.total == 12
     stats.add(0.08, 30000)                                   # 29994 pulses in 20 ms
     assert len(stats.jumps) == 1
-    check = cd.encoder_check(stats, cd.config_from_args(parse('--encoder-bits', '16')))
+    check = dc.encoder_check(stats, cd.config_from_args(parse('--encoder-bits', '16')))
     assert check.ok is False and 'impossible jump' in check.reason
 
 
 def test_joint_state_stats_count_each_kind_of_bad_message():
-    stats = cd.JointStateStats(('joint1', 'joint2'), (-0.7, -0.7), (0.7, 0.7), 0.05)
+    stats = dc.JointStateStats(('joint1', 'joint2'), (-0.7, -0.7), (0.7, 0.7), 0.05)
     stats.add(0.0, ['joint2', 'joint1'], [0.2, 0.1])        # matched by name, not order
     assert stats.latest == [0.1, 0.2]
     stats.add(0.1, ['joint1'], [0.1])                       # joint2 missing
@@ -75,9 +77,37 @@ def test_joint_state_stats_count_each_kind_of_bad_message():
     assert stats.latest == [0.0, 0.9]
 
 
+def test_verdicts_follow_any_number_of_joints():
+    joints = tuple(f'j{i}' for i in range(5))
+    stats = dc.JointStateStats(joints, (-0.7,) * 5, (0.7,) * 5, 0.05)
+    stats.add(0.0, list(reversed(joints)), [0.4, 0.3, 0.2, 0.1, 0.0])
+    assert stats.latest == [0.0, 0.1, 0.2, 0.3, 0.4]
+    stats.add(0.1, joints[:4], [0.0] * 4)                           # j4 missing
+    stats.add(0.2, joints, [0.0, 0.0, 0.0, math.inf, 0.0])
+    stats.add(0.3, [*joints[:4], 'j3'], [0.0] * 5)                  # a name twice
+    assert (stats.missing, stats.malformed) == (1, 1) and stats.non_finite == {'j3': 1}
+    targets = dc.move_targets([0.69, -0.69, 0.0, 0.7, 0.1], (-0.7,) * 5, (0.7,) * 5, 0.1)
+    assert targets == pytest.approx([0.59, -0.59, 0.1, 0.6, 0.0])     # 0.1: above the middle
+    config = cd.config_from_args(parse('--joints', ','.join(f'j{i}' for i in range(32)),
+                                       '--limits=-1:1', '--move'))
+    assert len(config.joints) == len(config.low) == len(config.high) == 32
+    checks = dc.joint_state_checks(stats, cd.config_from_args(parse(
+        '--joints', ','.join(joints), '--limits=-0.7:0.7')))
+    assert [c.ok for c in checks] == [False, False, True]
+    assert '1 of 4 messages lack a configured joint' in checks[0].reason
+
+
+def test_options_reach_the_probe_unchanged_through_json():
+    config = cd.config_from_args(parse('--joints', 'a,b,c', '--namespace', 'robot1/',
+                                       '--encoder-bits', '16'))
+    assert config.namespace == '/robot1' and config.low == (-math.inf,) * 3
+    assert dc.DriverCheckConfig.from_json(config.to_json()) == config
+    assert not config.has_limits
+
+
 def test_format_table_reports_failures():
-    text = cd.format_table([cd.Check('a', True, 'fine'), cd.Check('b', False, 'broken'),
-                            cd.Check('c', None, 'skipped: x')])
+    text = dc.format_table([dc.Check('a', True, 'fine'), dc.Check('b', False, 'broken'),
+                            dc.Check('c', None, 'skipped: x')])
     assert table(text) == {'a': ('PASS', 'fine'), 'b': ('FAIL', 'broken'),
                            'c': ('SKIP', 'skipped: x')}
     assert text.splitlines()[-1] == '1 check(s) failed'
@@ -118,11 +148,19 @@ def test_shipped_learner_config_is_readable():
     (('--move',), '--move'),
     (('--move', LIMITS, '--move-size', '0.01'), '--move-size'),
     (('--params-file', '/nonexistent/learner.yaml'), '--params-file'),
+    (('--joints', ','.join(f'j{i}' for i in range(33))), '--joints'),
+    (('--joints', 'a,b,c', '--limits=-1:1,-1:1'), '--limits'),
 ])
 def test_bad_options_are_one_line_and_exit_2(argv, field, capsys):
-    assert cd.run(parse(*argv)) == 2
+    # Values argparse rejects (type=, choices=) and combinations rejected after parsing.
+    try:
+        status = cli.main(['check-driver', *argv])
+    except SystemExit as exc:
+        status = exc.code
+    assert status == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith('btac check-driver: error: ' + field)
+    assert len(err) == 1 and err[0].startswith('btac check-driver: error: '), err
+    assert field in err[0], err
 
 
 @pytest.mark.parametrize('body, field', [
@@ -142,6 +180,7 @@ def test_bad_params_file_names_the_field(tmp_path, capsys, body, field):
 # --- against live fake drivers ----------------------------------------------------------------
 
 FAULTS = ('none', 'wrong-names', 'nan', 'silent-encoder', 'encoder-jump', 'command-qos')
+FIVE = 'j1,j2,j3,j4,j5'
 
 
 def namespace(fault):
@@ -197,13 +236,16 @@ def reports():
         for fault in FAULTS:
             drivers[fault] = spawn([sys.executable, str(FAKE), '--fault', fault, '--low',
                                     '-0.7', '--high', '0.7', '--namespace', namespace(fault)])
-        for fault in FAULTS:
+        drivers['five'] = spawn([sys.executable, str(FAKE), '--joints', FIVE, '--low', '-0.7',
+                                 '--high', '0.7', '--namespace', 'fake_five'])
+        for fault in (*FAULTS, 'five'):
             assert 'ready' in drivers[fault].stdout.readline(), f'fake {fault} did not start'
         for mode in ('realtime', 'lockstep'):
             checks[mode] = spawn(check_driver_argv('sim_' + mode, *params, *slow, '--move'))
         for fault in FAULTS:
             extra = ('--move',) if fault == 'none' else ()
             checks[fault] = spawn(check_driver_argv(namespace(fault), LIMITS, *extra))
+        checks['five'] = spawn(check_driver_argv('fake_five', LIMITS, '--joints', FIVE, '--move'))
         checks['nobody'] = spawn(check_driver_argv('nobody', LIMITS, '--discovery-timeout', '3'))
         results = {}
         for case, proc in checks.items():
@@ -248,6 +290,16 @@ def test_broken_fake_driver_fails_on_its_line(reports, fault, row, words):
     assert rows[row][0] == 'FAIL' and words in rows[row][1], out
     failed = {name for name, (result, _) in rows.items() if result == 'FAIL'}
     assert failed == {row}, out
+
+
+def test_five_joint_fake_driver_passes_with_move(reports):
+    status, rows, out = reports['five']
+    assert status == 0, out
+    assert len(rows) == 10 and all(result == 'PASS' for result, _ in rows.values()), out
+    assert rows['joint_states names'][1] == 'j1, j2, j3, j4, j5 in all ' \
+        f'{rows["joint_states names"][1].split()[-2]} messages', out
+    assert 'j5 +0.000 -> +0.100' not in rows['commanded move'][1], out   # shortened row
+    assert '(5 joints)' in rows['commanded move'][1], out
 
 
 def test_nothing_running_fails_every_rate(reports):

@@ -83,3 +83,11 @@ def test_stale_temporaries_of_a_killed_writer_are_removed(tmp_path):
     assert sorted(os.listdir(tmp_path)) == ['c.npz', 'other.npz.ab12cd.tmp']
     assert ck.remove_stale_temporaries(tmp_path / 'missing' / 'c.npz') == 0
     ck.load_checkpoint(path, config_hash='abc', shapes=SHAPES)  # the checkpoint is untouched
+
+
+def test_live_parameters_round_trip(tmp_path):
+    path = save(tmp_path / 'c.npz', live={'alpha_pi': 0.05, 'checkpoint_interval': 100})
+    out = ck.load_checkpoint(path, config_hash='abc', shapes=SHAPES)
+    assert out['live'] == {'alpha_pi': 0.05, 'checkpoint_interval': 100}
+    assert ck.load_checkpoint(save(tmp_path / 'd.npz'), config_hash='abc',
+                              shapes=SHAPES)['live'] == {}

@@ -62,9 +62,15 @@ def test_realtime_mode_steps_on_the_control_period(tmp_path):
 
 
 def test_cli_rejects_bad_options(capsys):
-    assert btac(['graph', '--steps', '0']) == 2
-    assert capsys.readouterr().err == 'btac graph: error: --steps must be >= 1, got 0\n'
-    assert btac(['graph', '--robot', 'c']) == 2
+    for argv, words in ((['--steps', '0'], 'argument --steps: must be >= 1, got 0'),
+                        (['--robot', 'z'], "argument --robot: invalid choice: 'z'"),
+                        (['--algorithm', 'q'], "argument --algorithm: invalid choice: 'q'"),
+                        (['--seed', 'x'], "argument --seed: expected a number, got 'x'")):
+        with pytest.raises(SystemExit) as exit_info:
+            btac(['graph', *argv])
+        assert exit_info.value.code == 2
+        err = capsys.readouterr().err
+        assert err.startswith(f'btac graph: error: {words}') and err.count('\n') == 1
 
 
 def test_simulator_stop_makes_the_learner_stale_then_it_recovers(tmp_path):

@@ -29,7 +29,8 @@ def test_help_prints_parameters_without_ros():
 
 @pytest.mark.parametrize('params, words', [
     ({'alpha_v': -1.0}, "learner: invalid parameter 'alpha_v': must be a finite number > 0"),
-    ({'joints': "['joint1']"}, "learner: invalid parameter 'joints'"),
+    ({'joints': "['joint1', 'joint1']"}, "learner: invalid parameter 'joints'"),
+    ({'joints': "['a', 'b', 'c']"}, "learner: invalid parameter 'joint_low'"),
 ])
 def test_bad_parameter_exits_with_one_line(tmp_path, params, words):
     env = child_env(fresh_domain(), tmp_path)

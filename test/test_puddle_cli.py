@@ -10,7 +10,7 @@ from btac_ros.experiments import puddle_cli
 
 TINY = ['--runs', '3', '--trials', '4', '--actions', '4,8', '--dp-grid', '21']
 GOLDEN_ARGS = ['--runs', '3', '--trials', '5', '--actions', '4,16', '--dp-grid', '21',
-               '--seed', '7', '--jobs', '1', '--no-plots']
+               '--seed', '7', '--jobs', '1', '--no-plot']
 GOLDEN_CURVES_SHA256 = 'e1a2c291e6a308f7661f8aee4d1f810b2f73083125d5fa967b2060d28ec95305'
 """SHA-256 of curves.csv of ``btac puddle`` with GOLDEN_ARGS, computed with the code as it
 landed. Refactoring the kernels must keep every cost, hence this file, byte for byte."""
@@ -61,9 +61,9 @@ def test_curves_csv_matches_golden_hash(tmp_path):
 
 
 def test_same_seed_same_bytes_and_jobs_invariant(tmp_path):
-    a = cli(tmp_path, 'a', '--jobs', '1', '--no-plots', '--seed', '5')
-    b = cli(tmp_path, 'b', '--jobs', '2', '--no-plots', '--seed', '5')
-    c = cli(tmp_path, 'c', '--jobs', '1', '--no-plots', '--seed', '6')
+    a = cli(tmp_path, 'a', '--jobs', '1', '--no-plot', '--seed', '5')
+    b = cli(tmp_path, 'b', '--jobs', '2', '--no-plot', '--seed', '5')
+    c = cli(tmp_path, 'c', '--jobs', '1', '--no-plot', '--seed', '6')
     assert (a / 'curves.csv').read_bytes() == (b / 'curves.csv').read_bytes()
     assert (a / 'optimum.csv').read_bytes() == (b / 'optimum.csv').read_bytes()
     assert (a / 'curves.csv').read_bytes() != (c / 'curves.csv').read_bytes()
@@ -71,25 +71,41 @@ def test_same_seed_same_bytes_and_jobs_invariant(tmp_path):
 
 @pytest.mark.parametrize('args,needle', [
     (['--algorithms', 'btac,dqn'], 'dqn'),
+    (['--algorithms', 'q,q'], '--algorithms'),
     (['--actions', '4,1'], '--actions'),
     (['--actions', '4,x'], '--actions'),
+    (['--actions', '4,4'], '--actions'),
     (['--runs', '0'], '--runs'),
+    (['--runs', 'many'], '--runs'),
     (['--trials', '0'], '--trials'),
     (['--jobs', '0'], '--jobs'),
     (['--seed', '-1'], '--seed'),
+    (['--dp-grid', '5'], '--dp-grid'),
 ])
-def test_bad_option_is_one_line_exit_2(tmp_path, args, needle):
-    result = run_btac(*args, '--out', str(tmp_path / 'never'))
-    assert result.returncode == 2
-    lines = result.stderr.strip().splitlines()
+def test_bad_option_is_one_line_exit_2(tmp_path, capsys, args, needle):
+    from btac_ros.cli import main
+    with pytest.raises(SystemExit) as exc:
+        main(['puddle', *args, '--out', str(tmp_path / 'never')])
+    assert exc.value.code == 2
+    lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0] and lines[0].startswith('btac puddle: error')
     assert not (tmp_path / 'never').exists()
 
 
-def test_unparseable_number_is_one_line_exit_2():
-    result = run_btac('--runs', 'many')
+def test_bad_option_exits_2_from_the_command_line(tmp_path):
+    result = run_btac('--runs', '0', '--out', str(tmp_path / 'never'))
     assert result.returncode == 2
-    assert len(result.stderr.strip().splitlines()) == 1
+    assert result.stderr.strip().splitlines() == [
+        'btac puddle: error: argument --runs: must be >= 1, got 0']
+    assert not (tmp_path / 'never').exists()
+
+
+def test_unwritable_out_is_one_line_exit_2(tmp_path, capsys):
+    from btac_ros.cli import main
+    (tmp_path / 'file').write_text('')
+    assert main(['puddle', *TINY, '--out', str(tmp_path / 'file' / 'sub')]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith('btac puddle: error: cannot create --out')
 
 
 def test_summary_ratio_uses_4_and_64():

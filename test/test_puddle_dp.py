@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from btac_ros.core import puddle_dp
+from btac_ros.puddle import dp as puddle_dp
 
 
 @pytest.fixture(scope='module')

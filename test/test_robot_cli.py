@@ -1,12 +1,29 @@
-"""``btac robot``: state coding, tree layout, speed metric, bad options, a short end-to-end run."""
+"""``btac robot``: golden 2-joint rows, state coding, tree layout, speed metric, bad options."""
 import csv
+import dataclasses
+import hashlib
 
 import numpy as np
 import pytest
 
 from btac_ros.cli import main
+from btac_ros.core.settings import PAPER_ROBOT, ROBOT_PROFILES
 from btac_ros.core.tile_coding import TileCoder
 from btac_ros.experiments import robot_cli
+
+# SHA-256 of distance.csv of `btac robot --robots a,b --algorithms btac,flat,random --runs 2
+# --steps 300 --jobs 1 --no-plot`, taken from the code before the N-joint and settings changes.
+GOLDEN_DISTANCE_SHA256 = '161393d1990d7b3d282dbd44e9017e9a6a5764aa3ed63dcd35644f9b075a120c'
+
+
+def test_two_joint_distance_csv_is_unchanged(tmp_path, capsys):
+    argv = ['robot', '--robots', 'a,b', '--algorithms', 'btac,flat,random', '--runs', '2',
+            '--steps', '300', '--jobs', '1', '--no-plot', '--out', str(tmp_path)]
+    assert main(argv) == 0
+    assert 'robot b random' in capsys.readouterr().out
+    digest = hashlib.sha256((tmp_path / 'distance.csv').read_bytes()).hexdigest()
+    assert digest == GOLDEN_DISTANCE_SHA256
+    assert not (tmp_path / 'distance.png').exists()
 
 
 def test_64_joint_states_get_independent_features():
@@ -36,12 +53,24 @@ def test_btac_tree_alternates_joint1_joint2():
     assert agent.gamma == 0.9 and agent.alpha_pi == 0.1
 
 
+def test_layouts_and_settings_reach_the_learner():
+    seq, _ = robot_cli.make_learner('btac-sequential', np.random.default_rng(0))
+    bits = 1 - seq.policy.path_y.astype(int)
+    np.testing.assert_array_equal(bits[:, 0] * 4 + bits[:, 1] * 2 + bits[:, 2],
+                                  np.arange(64) // 8)
+    fac, _ = robot_cli.make_learner('btac-factored', np.random.default_rng(0))
+    assert fac.policy.n_nodes == 14 and len(fac.policy.structure.roots) == 2
+    tuned = dataclasses.replace(PAPER_ROBOT, alpha_pi=0.3, lambda_v=0.5)
+    agent, _ = robot_cli.make_learner('flat', np.random.default_rng(0), tuned)
+    assert agent.alpha_pi == 0.3 and agent.critic.lambda_v == 0.5
+
+
 def test_sweep_starts_the_longest_tasks_first():
-    tasks = [('a', 'gait', 0, 100), ('a', 'btac', 0, 100), ('b', 'btac', 0, 100),
-             ('b', 'flat', 0, 100), ('a', 'btac', 0, 300)]
-    ranked = sorted(tasks, key=robot_cli.task_cost, reverse=True)
-    assert ranked[:2] == [('a', 'btac', 0, 300), ('b', 'flat', 0, 100)]
-    assert ranked[-1] == ('a', 'gait', 0, 100)
+    steps = {'a': 100, 'b': 100}
+    tasks = robot_cli.make_tasks(('a', 'b'), ('btac', 'flat'), [0], steps)
+    assert tasks[0][:2] == ('b', 'flat') and tasks[-1][:2] == ('a', 'gait')
+    costs = [robot_cli.task_cost(t) for t in tasks]
+    assert costs == sorted(costs, reverse=True)
 
 
 def test_trailing_speed_and_first_crossing():
@@ -52,6 +81,8 @@ def test_trailing_speed_and_first_crossing():
     assert robot_cli.first_step_above(curve, 1.0, window=200) == 400
     assert robot_cli.first_step_above(curve, 3.0, window=200) is None
     assert robot_cli.first_step_above(curve[:100], 0.0, window=200) is None
+    assert robot_cli.last_distance(curve, last=100) == 200.0
+    assert robot_cli.last_distance(curve[:50], last=100) == 0.0
 
 
 @pytest.mark.parametrize('argv, what', [
@@ -59,22 +90,36 @@ def test_trailing_speed_and_first_crossing():
     (['--runs', '-1'], '--runs'),
     (['--jobs', '0'], '--jobs'),
     (['--seed', '-3'], '--seed'),
-    (['--robots', 'a,c'], '--robots'),
+    (['--robots', 'a,x'], '--robots'),
+    (['--robots', ''], '--robots'),
     (['--algorithms', 'btac,btac'], '--algorithms'),
+    (['--settings', 'best'], '--settings'),
+    (['--executor', 'dask'], '--executor'),
 ])
 def test_bad_options_one_line_exit_2(capsys, tmp_path, argv, what):
-    assert main(['robot', '--out', str(tmp_path / 'o')] + argv) == 2
+    with pytest.raises(SystemExit) as exc:
+        main(['robot', '--out', str(tmp_path / 'o')] + argv)
+    assert exc.value.code == 2
     err = capsys.readouterr().err
     assert err.count('\n') == 1 and err.startswith('btac robot: error: ') and what in err
 
 
-def test_short_end_to_end_run(capsys, tmp_path):
+def test_out_is_a_file_one_line_exit_2(capsys, tmp_path):
+    (tmp_path / 'f').write_text('x')
+    assert main(['robot', '--out', str(tmp_path / 'f')]) == 2
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1 and '--out' in err
+
+
+def test_short_end_to_end_run_with_a_profile(capsys, tmp_path):
     out = tmp_path / 'out'
+    profile = sorted(ROBOT_PROFILES)[-1]
     argv = ['robot', '--steps', '12', '--runs', '2', '--jobs', '1', '--seed', '4',
-            '--out', str(out)]
+            '--settings', profile, '--out', str(out)]
     assert main(argv) == 0
     text = capsys.readouterr().out
     assert 'robot a btac' in text and 'robot b flat' in text and 'half' in text
+    assert f'{profile} settings' in text
     with open(out / 'distance.csv') as f:
         rows = list(csv.DictReader(f))
     assert list(rows[0]) == ['robot', 'algorithm', 'seed', 'step', 'distance_cm']
@@ -83,14 +128,16 @@ def test_short_end_to_end_run(capsys, tmp_path):
     assert {r['seed'] for r in rows if r['algorithm'] == 'btac'} == {'4', '5'}
     assert (out / 'distance.png').stat().st_size > 10_000
     # Same seed, other process layout: identical distances.
-    again = robot_cli.run_sweep(('a',), ('btac',), [4], 12, jobs=2)
+    again = robot_cli.run_sweep(('a',), ('btac',), [4], 12, jobs=2,
+                                settings=ROBOT_PROFILES[profile])
     btac_a4 = [float(r['distance_cm']) for r in rows
                if (r['robot'], r['algorithm'], r['seed']) == ('a', 'btac', '4')]
     cm = again[('a', 'btac', 4, 12)] * robot_cli.CM_PER_PULSE
     np.testing.assert_allclose(cm, btac_a4, atol=1e-4)
 
 
-def test_random_reference_is_available():
-    results = robot_cli.run_sweep(('b',), ('random',), [0], 5, jobs=1)
+def test_random_reference_and_layouts_run():
+    results = robot_cli.run_sweep(('b',), ('random', 'btac-factored'), [0], 5, jobs=1)
     assert results[('b', 'random', 0, 5)].shape == (5,)
+    assert results[('b', 'btac-factored', 0, 5)].shape == (5,)
     assert results[('b', 'gait', 0, 5)].shape == (5,)

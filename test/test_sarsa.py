@@ -3,22 +3,7 @@ import numpy as np
 import pytest
 
 from btac_ros.core.sarsa import accumulate_q_trace, Sarsa
-
-
-class ScriptedRng:
-    """Stands in for a Generator: scripted uniforms and integers, fails if over-drawn."""
-
-    def __init__(self, uniforms, integers=()):
-        self.uniforms = list(uniforms)
-        self.ints = list(integers)
-
-    def random(self):
-        return self.uniforms.pop(0)
-
-    def integers(self, n):
-        value = self.ints.pop(0)
-        assert 0 <= value < n
-        return value
+from helpers import ScriptedRng
 
 
 def test_accumulate_q_trace():

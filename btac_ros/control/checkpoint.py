@@ -2,8 +2,9 @@
 
 Contents: ``version`` (int), ``config_hash`` (str, :meth:`LearnerConfig.learner_hash`),
 ``step`` (int), ``rng_state`` (JSON text of the numpy bit generator's state), the
-learner's parameters under ``param/<name>`` (``param/w``, ``param/theta``) and any extra
-scalars under ``extra/<name>``. Writing goes to a temporary file in the same folder, is
+learner's parameters under ``param/<name>`` (``param/w``, ``param/theta``), any extra
+scalars under ``extra/<name>`` and the live parameters in effect (learning rates, timeouts)
+under ``live/<name>``. Writing goes to a temporary file in the same folder, is
 fsync'ed, then renamed over the old file (``os.replace``), so a reader or a crash never sees
 a half-written checkpoint.
 """
@@ -21,7 +22,7 @@ class CheckpointError(ValueError):
     """A checkpoint that cannot be loaded: missing, corrupt, wrong version or wrong shape."""
 
 
-def save_checkpoint(path, *, params, step, rng_state, config_hash, extra=None):
+def save_checkpoint(path, *, params, step, rng_state, config_hash, extra=None, live=None):
     """Write a checkpoint atomically to ``path``; return the path."""
     path = pathlib.Path(path)
     arrays = {
@@ -34,6 +35,8 @@ def save_checkpoint(path, *, params, step, rng_state, config_hash, extra=None):
         arrays[f'param/{name}'] = np.asarray(value)
     for name, value in (extra or {}).items():
         arrays[f'extra/{name}'] = np.asarray(value)
+    for name, value in (live or {}).items():
+        arrays[f'live/{name}'] = np.asarray(value)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=path.name + '.', suffix='.tmp', dir=path.parent)
     try:
@@ -68,7 +71,7 @@ def remove_stale_temporaries(path):
 
 
 def load_checkpoint(path, *, config_hash, shapes):
-    """Read a checkpoint; return dict(params=..., step=..., rng_state=..., extra=...).
+    """Read a checkpoint; return dict(params, step, rng_state, extra, live).
 
     ``shapes`` maps each parameter name to its expected shape. Raises CheckpointError
     naming what is wrong (file, version, config hash, a parameter's shape or finiteness).
@@ -105,5 +108,6 @@ def load_checkpoint(path, *, config_hash, shapes):
     except ValueError as exc:
         raise CheckpointError(f'checkpoint {path}: bad rng_state ({exc})') from exc
     extra = {k[len('extra/'):]: v for k, v in data.items() if k.startswith('extra/')}
+    live = {k[len('live/'):]: v.item() for k, v in data.items() if k.startswith('live/')}
     return {'params': params, 'step': int(data['step']), 'rng_state': rng_state,
-            'extra': extra}
+            'extra': extra, 'live': live}

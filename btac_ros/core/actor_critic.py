@@ -16,8 +16,14 @@ One step, for the transition s_t --a_t--> (r_t, s_{t+1}) (sec. 3.3):
 Traces are reset to 0 at ``start``. A truncated episode bootstraps on
 V(s_{t+1}) and then ends (an addition: the paper's episodes end only at the
 goal). Weights w and theta start at 0 (the paper does not say). Accumulation
-touches only the rows on the path and the active features; the parameter step
-and the trace decay are dense array operations.
+touches only the rows on the path and the active features; for a dense policy
+(``theta`` an array) the parameter step and the trace decay are dense array
+operations; a policy with a ``store`` (``SparseNodeStore``, the N-d trees) keeps
+theta and e_pi there and steps (6)-(7) touch only its live entries.
+
+``start`` / ``step`` check their input (``validation``); ``start_trusted`` /
+``step_trusted`` skip the checks for callers that already produce valid
+features (a coder's ``active``) and give identical results.
 """
 import numpy as np
 
@@ -45,7 +51,8 @@ class ActorCritic:
     as ``TileCoder.active`` returns (cheapest). Defaults are the paper's
     puddle-world values: gamma = 1, alpha_v = 0.1, alpha_pi = 0.01,
     lambda_v = lambda_pi = 0.9. ``rng`` (Generator or seed) drives the policy's
-    sampling. With ``learning = False`` the learner only acts.
+    sampling. With ``learning = False`` the learner only acts. ``e_pi`` is the
+    dense actor trace, or None when the policy keeps it in ``policy.store``.
     """
 
     def __init__(self, policy, n_features, *, gamma=1.0, alpha_v=0.1, alpha_pi=0.01,
@@ -61,8 +68,12 @@ class ActorCritic:
         self.gamma = self.critic.gamma
         self.alpha_pi = check_rate(alpha_pi, 'alpha_pi')
         self.lambda_pi = check_rate(lambda_pi, 'lambda_pi', 0.0, 1.0)
-        self.e_pi = np.zeros_like(policy.theta)
-        self._scratch = np.empty_like(policy.theta)
+        self.store = getattr(policy, 'store', None)
+        if self.store is None:
+            self.e_pi = np.zeros_like(policy.theta)
+            self._scratch = np.empty_like(policy.theta)
+        else:
+            self.e_pi = None
         self.rng = as_rng(rng)
         self.learning = True
         self.delta = 0.0
@@ -75,11 +86,24 @@ class ActorCritic:
         self._elig = (rows, coef)
         return action
 
+    def _reset_traces(self):
+        self.critic.reset_trace()
+        if self.store is None:
+            self.e_pi.fill(0.0)
+        else:
+            self.store.reset_trace()
+
     def start(self, x):
         """Begin an episode at features ``x``: reset both traces, return a_0."""
-        idx, val = check_features(x, self.n_features)
-        self.critic.reset_trace()
-        self.e_pi.fill(0.0)
+        return self.start_trusted(*check_features(x, self.n_features))
+
+    def start_trusted(self, idx, val):
+        """``start`` for a valid sparse x (int64 idx strictly increasing in range, finite val).
+
+        No check and no copy: the arrays must stay unchanged until the next step (a coder's
+        ``active`` gives fresh idx and a shared read-only val).
+        """
+        self._reset_traces()
         return self._act(idx, val)
 
     def step(self, reward, x_next, terminated=False, truncated=False):
@@ -92,17 +116,26 @@ class ActorCritic:
             raise RuntimeError('ActorCritic.step() called before start()')
         r = check_reward(reward)
         idx1, val1 = check_features(x_next, self.n_features, 'x_next')
+        return self.step_trusted(r, idx1, val1, terminated, truncated)
+
+    def step_trusted(self, reward, idx1, val1, terminated=False, truncated=False):
+        """``step`` for a finite float reward and valid sparse x_next (see ``start_trusted``)."""
         if self.learning:
             idx, val = self._x
             critic = self.critic
             v = critic.value_sparse(idx, val)
             v_next = 0.0 if terminated else critic.value_sparse(idx1, val1)
-            self.delta = delta = td_error(r, v, v_next, self.gamma)
+            self.delta = delta = td_error(reward, v, v_next, self.gamma)
             critic.update(delta, idx, val)
             rows, coef = self._elig
-            accumulate_actor_trace(self.e_pi, rows, coef, idx, val)
-            apply_update(self.policy.theta, self.alpha_pi, delta, self.e_pi, self._scratch)
-            decay_trace(self.e_pi, self.gamma, self.lambda_pi)
+            if self.store is None:
+                accumulate_actor_trace(self.e_pi, rows, coef, idx, val)
+                apply_update(self.policy.theta, self.alpha_pi, delta, self.e_pi, self._scratch)
+                decay_trace(self.e_pi, self.gamma, self.lambda_pi)
+            else:
+                self.store.accumulate(rows, coef, idx, val)
+                self.store.apply(self.alpha_pi, delta)
+                self.store.decay(self.gamma, self.lambda_pi)
         if terminated or truncated:
             self._x = None
             self._elig = None
@@ -110,16 +143,34 @@ class ActorCritic:
         return self._act(idx1, val1)
 
     def state_dict(self):
-        """Return copies of the learned parameters: {'w': critic weights, 'theta': policy}."""
-        return {'w': self.critic.w.copy(), 'theta': self.policy.theta.copy()}
+        """Return copies of the learned parameters.
+
+        Dense policy: {'w': critic weights, 'theta': policy theta}. Sparse store: {'w',
+        'theta_nodes', 'theta_features', 'theta'}, 1-D of the stored entries (their number
+        grows with the steps taken).
+        """
+        if self.store is None:
+            return {'w': self.critic.w.copy(), 'theta': self.policy.theta.copy()}
+        nodes, features, theta = self.store.entries()
+        return {'w': self.critic.w.copy(), 'theta_nodes': nodes, 'theta_features': features,
+                'theta': theta}
 
     def load_state_dict(self, state):
         """Load parameters (shapes checked, ValueError naming the key); ends the episode."""
-        state = check_state_dict(state, {'w': self.critic.w.shape,
-                                         'theta': self.policy.theta.shape})
-        self.critic.w[:] = state['w']
-        self.policy.theta[:] = state['theta']
-        self.critic.reset_trace()
-        self.e_pi.fill(0.0)
+        if self.store is None:
+            state = check_state_dict(state, {'w': self.critic.w.shape,
+                                             'theta': self.policy.theta.shape})
+            self.critic.w[:] = state['w']
+            self.policy.theta[:] = state['theta']
+        else:
+            if not isinstance(state, dict):
+                raise ValueError(f'state_dict must be a dict, got {type(state).__name__}')
+            n = np.shape(state.get('theta', ()))
+            checked = check_state_dict(state, {'w': self.critic.w.shape, 'theta_nodes': n,
+                                               'theta_features': n, 'theta': n})
+            # The ids go in as given (integers): a float copy would round ids above 2^53.
+            self.store.load(state['theta_nodes'], state['theta_features'], checked['theta'])
+            self.critic.w[:] = checked['w']
+        self._reset_traces()
         self._x = None
         self._elig = None

@@ -42,7 +42,7 @@ import math
 import numpy as np
 
 from btac_ros.core.validation import as_rng, check_action, check_features, \
-    check_n_actions, check_positive_int
+    check_n_actions, check_positive_int, check_shape
 
 
 @dataclass(frozen=True)
@@ -128,15 +128,6 @@ def random_tree(n_actions, rng=None):
     return labelled_tree(as_rng(rng).permutation(m))
 
 
-def _check_shape(shape):
-    shape = tuple(np.atleast_1d(np.asarray(shape)).tolist())
-    if not shape:
-        raise ValueError('shape must have at least one dimension')
-    shape = tuple(check_positive_int(n, 'shape entry') for n in shape)
-    check_n_actions(int(np.prod(shape)), 'number of actions (prod(shape))')
-    return shape
-
-
 def grid_tree(shape, order='alternating'):
     """Return a tree over an action grid of ``shape`` (flat actions row-major).
 
@@ -146,7 +137,7 @@ def grid_tree(shape, order='alternating'):
     ``order='sequential'``: split dimension 0 until it is resolved, then 1, ...
     Each split sends the lower ``ceil(k / 2)`` of the k values left to branch 1.
     """
-    shape = _check_shape(shape)
+    shape = check_shape(shape)
     if order not in ('alternating', 'sequential'):
         raise ValueError(f"order must be 'alternating' or 'sequential', got {order!r}")
     coords = np.array(np.unravel_index(np.arange(int(np.prod(shape))), shape)).T
@@ -174,7 +165,7 @@ def factored_tree(shape):
     row-major over the per-dimension leaves. Nodes of tree t follow those of
     trees 0..t-1; a dimension of size 1 gets no tree.
     """
-    shape = _check_shape(shape)
+    shape = check_shape(shape)
     strides = np.cumprod((1,) + shape[::-1])[:-1][::-1]
     rows, roots, used = [], [], []
     for n, stride in zip(shape, strides):

@@ -37,6 +37,16 @@ def check_positive_int(value, name):
     return int(value)
 
 
+def check_shape(shape, name='shape'):
+    """Return an action grid ``shape`` as a tuple of ints >= 1, at least 2 actions, or raise."""
+    shape = tuple(np.atleast_1d(np.asarray(shape)).tolist())
+    if not shape:
+        raise ValueError(f'{name} must have at least one dimension')
+    shape = tuple(check_positive_int(n, f'{name} entry') for n in shape)
+    check_n_actions(math.prod(shape), f'number of actions (prod({name}))')
+    return shape
+
+
 def check_action(action, n_actions, name='action'):
     """Return ``action`` as an int in [0, n_actions), or raise ValueError."""
     if isinstance(action, np.ndarray) and action.shape == () \

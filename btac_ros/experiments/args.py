@@ -38,6 +38,27 @@ def positive_float(text):
     return value
 
 
+def nonnegative_float(text):
+    """Parse a finite float >= 0."""
+    value = _number(float, text)
+    if not 0.0 <= value < float('inf'):
+        raise argparse.ArgumentTypeError(f'must be a finite number >= 0, got {text}')
+    return value
+
+
+def name_list(max_items):
+    """Return a type that parses a comma list of 1 to ``max_items`` distinct, non-empty names."""
+    def parse(text):
+        items = [x.strip() for x in text.split(',')]
+        if not 1 <= len(items) <= max_items or not all(items) or len(set(items)) != len(items):
+            raise argparse.ArgumentTypeError(
+                f'must be a comma list of 1 to {max_items} distinct non-empty names, '
+                f'got {text!r}')
+        return tuple(items)
+    parse.__name__ = 'name list'
+    return parse
+
+
 def comma_list(choices):
     """Return a type that parses a comma list of distinct names out of ``choices``."""
     def parse(text):

@@ -26,17 +26,32 @@ STOP_WAIT = (5.0, 3.0)  # s to wait after SIGINT, then after SIGTERM, before SIG
 
 
 def add_arguments(parser):
-    parser.add_argument('--robot', default='a', help="simulated robot 'a' or 'b' (a)")
-    parser.add_argument('--steps', type=int, default=3000, help='learning steps (3000)')
-    parser.add_argument('--seed', type=int, default=0, help='seed of simulator and learner (0)')
+    from btac_ros.core.agents import ALGORITHMS
+    from btac_ros.experiments.args import nonnegative_int, positive_float, positive_int
+    from btac_ros.robots.models import ROBOTS
+    parser.add_argument('--robot', default='a', choices=ROBOTS,
+                        help='simulated robot (a); c is the 8-servo quadruped')
+    parser.add_argument('--steps', type=positive_int, default=3000,
+                        help='learning steps (3000)')
+    parser.add_argument('--seed', type=nonnegative_int, default=0,
+                        help='seed of simulator and learner (0)')
     parser.add_argument('--out', default='runs/graph', help='run folder (runs/graph)')
     parser.add_argument('--realtime', action='store_true',
                         help='physics at wall-clock rate, learner on a 0.2 s timer '
                              '(default: lockstep, as fast as the machine allows)')
-    parser.add_argument('--algorithm', default='btac', help="'btac' or 'flat' (btac)")
-    parser.add_argument('--timeout', type=float, default=None,
+    parser.add_argument('--algorithm', default='btac', choices=ALGORITHMS,
+                        help='learner algorithm (btac)')
+    parser.add_argument('--params-file', metavar='YAML',
+                        help='learner parameter file (e.g. config/robot_c.yaml); the run '
+                             'sets mode, seed, limits and paths on top of it')
+    parser.add_argument('--timeout', type=positive_float, default=None,
                         help='give up after this many s (default: generous for --steps)')
     parser.add_argument('--no-progress', action='store_true', help='no progress bar')
+    parser.add_argument('--hosts', type=int, choices=(1, 2), default=1,
+                        help='2: simulator and learner on two hosts, network namespaces '
+                             'joined by a veth pair (needs root; docs/two_hosts.md) (1)')
+    parser.add_argument('--bag', action='store_true',
+                        help='record the run as a rosbag2 bag (MCAP) into <out>/bag')
 
 
 def _error(msg):
@@ -60,11 +75,17 @@ def ros_env(out, domain_id=None):
     return env
 
 
-def node_commands(robot, steps, seed, out, realtime=False, algorithm='btac', extra=()):
-    """Return (simulator argv, learner argv) of one run."""
-    from btac_ros.robots.crawler import default_servo
+def node_commands(robot, steps, seed, out, realtime=False, algorithm='btac', extra=(),
+                  params_file=None):
+    """Return (simulator argv, learner argv) of one run.
+
+    The learner gets the robot's joint names, limits and positions (any number of joints)
+    from :func:`btac_ros.robots.models.model`.
+    """
+    from btac_ros.robots.models import model
     out = pathlib.Path(out)
-    servo = default_servo(robot)
+    robot_model = model(robot)
+    servo = robot_model.servo
     sim_seed, learner_seed = seeds(seed)
     mode = 'realtime' if realtime else 'lockstep'
     sim_time = 'false' if realtime else 'true'
@@ -79,7 +100,9 @@ def node_commands(robot, steps, seed, out, realtime=False, algorithm='btac', ext
     sim = [sys.executable, '-m', 'btac_ros.ros.simulator_node', '--ros-args',
            *params(robot=robot, mode=mode, seed=sim_seed)]
     learner = [sys.executable, '-m', 'btac_ros.ros.learner_node', '--ros-args',
+               *(['--params-file', str(params_file)] if params_file else []),
                *params(mode=mode, seed=learner_seed, algorithm=algorithm, max_steps=steps,
+                       joints=list(robot_model.joint_names),
                        joint_low=list(servo.low), joint_high=list(servo.high),
                        positions=servo.positions, use_sim_time=sim_time,
                        checkpoint_path=out / 'checkpoint.npz', steps_csv=out / 'steps.csv',
@@ -146,9 +169,7 @@ def read_steps(path):
 
 def plot_curve(path, step, distance_cm, title):
     """Write the learning curve (distance against step, as the paper's Fig. 14)."""
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
+    from btac_ros.experiments.plotting import plt
     fig, ax = plt.subplots(figsize=(6, 4))
     ax.plot(step, distance_cm, lw=1.5)
     ax.set_xlabel('step')
@@ -161,14 +182,25 @@ def plot_curve(path, step, distance_cm, title):
 
 
 def run_graph(robot, steps, seed, out, realtime=False, algorithm='btac', timeout=None,
-              progress=True, domain_id=None, extra=()):
-    """Run one graph; return (learner exit code, wall s). Children are always stopped."""
+              progress=True, domain_id=None, extra=(), params_file=None, net=None, bag=False,
+              on_step=None):
+    """Run one graph; return (learner exit code, wall s). Children are always stopped.
+
+    ``net``: a :class:`btac_ros.experiments.hosts.TwoHosts` (entered): the simulator runs
+    on its robot host, the learner on its learner host. ``bag``: record the run into
+    ``<out>/bag`` (the recorder runs beside the learner). ``on_step(n)`` is called with
+    the steps done so far while the run goes on (e.g. to cut the link at a step).
+    """
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
     for name in RUN_FILES:
         (out / name).unlink(missing_ok=True)
     env = ros_env(out, domain_id)
-    sim_argv, learner_argv = node_commands(robot, steps, seed, out, realtime, algorithm, extra)
+    launch = (lambda argv, host: argv) if net is None else net.argv
+    if net is not None:
+        env = net.env(env)
+    sim_argv, learner_argv = node_commands(robot, steps, seed, out, realtime, algorithm, extra,
+                                           params_file)
     if timeout is None:
         timeout = 60.0 + steps * (0.6 if realtime else 0.05)
     bar = None
@@ -176,10 +208,19 @@ def run_graph(robot, steps, seed, out, realtime=False, algorithm='btac', timeout
         from tqdm import tqdm
         bar = tqdm(total=steps, unit='step', file=sys.stderr, desc=f'robot {robot}')
     t0 = time.monotonic()
-    sim = start(sim_argv, env, out / 'simulator.log')
-    learner = None
+    recorder = sim = learner = None
     try:
-        learner = start(learner_argv, env, out / 'learner.log')
+        if bag:
+            from btac_ros.experiments import record
+            recorder = record.start_recorder(out / 'bag', env, out / 'recorder.log', launch)
+        if recorder is not None:
+            # The learner first, matched by the recorder before the simulator starts: the
+            # bag has every command, reward and distance from the first step.
+            learner = start(launch(learner_argv, 'learner'), env, out / 'learner.log')
+            record.wait_ready(recorder, out / 'recorder.log', topics=record.LEARNER_TOPICS)
+        sim = start(launch(sim_argv, 'robot'), env, out / 'simulator.log')
+        if learner is None:
+            learner = start(launch(learner_argv, 'learner'), env, out / 'learner.log')
         counter = StepCounter(out / 'steps.csv')
         while learner.poll() is None:
             if sim.poll() is not None:
@@ -187,15 +228,19 @@ def run_graph(robot, steps, seed, out, realtime=False, algorithm='btac', timeout
                                    f'(see {out / "simulator.log"})')
             if time.monotonic() - t0 > timeout:
                 raise TimeoutError(f'no end after {timeout:.0f} s (see {out / "learner.log"})')
+            done = counter.poll()
             if bar is not None:
-                bar.update(counter.poll() - bar.n)
-            time.sleep(0.2)
+                bar.update(done - bar.n)
+            if on_step is not None:
+                on_step(done)
+            time.sleep(0.05 if on_step is not None else 0.2)
         if bar is not None:
             bar.update(counter.poll() - bar.n)
     finally:
-        if learner is not None:
-            stop(learner)
-        stop(sim)
+        # The recorder last, so that it has the graph's last messages.
+        for proc in (learner, sim, recorder):
+            if proc is not None:
+                stop(proc)
         if bar is not None:
             bar.close()
     return learner.returncode, time.monotonic() - t0
@@ -226,19 +271,12 @@ def summarize(out, robot, algorithm, wall_s):
 
 
 def run(args):
-    if args.robot not in ('a', 'b'):
-        return _error(f"--robot must be 'a' or 'b', got {args.robot!r}")
-    if args.steps < 1:
-        return _error(f'--steps must be >= 1, got {args.steps}')
-    if args.seed < 0:
-        return _error(f'--seed must be >= 0, got {args.seed}')
-    if args.algorithm not in ('btac', 'flat'):
-        return _error(f"--algorithm must be 'btac' or 'flat', got {args.algorithm!r}")
-    if args.timeout is not None and not args.timeout > 0:
-        return _error(f'--timeout must be > 0, got {args.timeout}')
+    from btac_ros.experiments import hosts
     try:
-        code, wall = run_graph(args.robot, args.steps, args.seed, args.out, args.realtime,
-                               args.algorithm, args.timeout, not args.no_progress)
+        with hosts.network(args.hosts) as net:
+            code, wall = run_graph(args.robot, args.steps, args.seed, args.out, args.realtime,
+                                   args.algorithm, args.timeout, not args.no_progress,
+                                   params_file=args.params_file, net=net, bag=args.bag)
     except (RuntimeError, TimeoutError) as exc:
         return _error(str(exc))
     out = pathlib.Path(args.out)
@@ -248,4 +286,7 @@ def run(args):
     plot_curve(out / 'learning_curve.png', step, distance,
                f'robot {args.robot}, {args.algorithm}, seed {args.seed} (ROS 2 graph)')
     print(summarize(out, args.robot, args.algorithm, wall))
+    if args.bag:
+        from btac_ros.experiments import record
+        print(record.bag_line(out / 'bag', len(step)))
     return 0

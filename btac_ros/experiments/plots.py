@@ -1,9 +1,6 @@
 """Learning-curve figures for the puddle-world sweep (paper Figs. 7, 8, 10, 11, 12)."""
 import matplotlib
 
-matplotlib.use('Agg')
-import matplotlib.pyplot as plt  # noqa: E402
-
 TITLES = {
     'btac': 'Binary-tree actor-critic (paper Fig. 7)',
     'flat': 'Flat (Boltzmann) actor-critic (paper Fig. 8)',
@@ -13,11 +10,19 @@ TITLES = {
 }
 
 
+def pyplot():
+    """Return ``matplotlib.pyplot`` on the file-only Agg backend (selected here, once)."""
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    return plt
+
+
 def plot_curves(path, algorithm, curves, optimum, n_runs):
     """Write a PNG: cost vs trial (log y), one line per m, the optimum as dashed lines.
 
     ``curves`` maps m -> (trials, mean cost); ``optimum`` maps m -> floor.
     """
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.4, 4.4), dpi=110)
     for i, m in enumerate(sorted(curves)):
         trials, mean = curves[m]

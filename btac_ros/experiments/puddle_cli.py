@@ -1,16 +1,18 @@
 """``btac puddle``: the paper's puddle-world experiment (sec. 4, Figs. 7, 8, 10, 11, 12).
 
 Runs every (algorithm, number of actions m, run) on the numba kernels of
-``btac_ros.core.fast`` and writes, in ``--out``:
+``btac_ros.puddle`` and writes, in ``--out``:
 
 * ``curves.csv``: ``algorithm,actions,trial,mean_cost,se_cost,runs`` (cost = sum
   of -reward over an episode; mean and standard error over the runs);
-* ``optimum.csv``: ``actions,optimal_cost``, the DP floor (``btac_ros.core.puddle_dp``);
+* ``optimum.csv``: ``actions,optimal_cost``, the DP floor (``btac_ros.puddle.dp``);
 * ``<algorithm>.png``: cost vs trial, log y, a line per m, the floor dashed;
 * ``summary.txt``: the summary table printed on stdout.
 
 The same ``--seed`` gives byte-identical CSV files for any ``--jobs``.
 """
+import argparse
+import csv
 import math
 import os
 from pathlib import Path
@@ -18,28 +20,58 @@ import sys
 import time
 
 import numpy as np
+from tqdm import tqdm
+
+from btac_ros.experiments.args import add_no_plot, comma_list, nonnegative_int, positive_int
+from btac_ros.experiments.plots import plot_curves
+from btac_ros.puddle import ALGORITHMS
+from btac_ros.puddle.dp import DEFAULT_GRID, MIN_GRID, optimal_costs
+from btac_ros.puddle.sweep import learning_curves, run_sweep
 
 WINDOWS = ((1, 10), (41, 50), (191, 200))
 """Trial windows (1-based, inclusive) of the summary table."""
 
 
+def action_counts(text):
+    """Parse a comma list of distinct integers m >= 2 (argparse ``type=``); return it sorted."""
+    try:
+        actions = [int(t) for t in text.split(',')]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f'must be a comma list of integers >= 2, got {text!r}') from None
+    if any(m < 2 for m in actions) or len(set(actions)) != len(actions):
+        raise argparse.ArgumentTypeError(
+            f'must be a comma list of distinct integers >= 2, got {text!r}')
+    return sorted(actions)
+
+
+def dp_grid(text):
+    """Parse the DP grid size, an integer >= MIN_GRID (argparse ``type=``)."""
+    value = positive_int(text)
+    if value < MIN_GRID:
+        raise argparse.ArgumentTypeError(f'must be >= {MIN_GRID}, got {value}')
+    return value
+
+
 def add_arguments(parser):
-    from btac_ros.core.fast.sweep import ALGORITHMS
-    parser.add_argument('--algorithms', default=','.join(ALGORITHMS),
-                        help=f'comma-separated subset of {",".join(ALGORITHMS)} (default: all)')
-    parser.add_argument('--actions', default='4,8,16,32,64',
-                        help='comma-separated numbers of actions m >= 2 (default: 4,8,16,32,64)')
-    parser.add_argument('--runs', type=int, default=100, help='runs per curve (default: 100)')
-    parser.add_argument('--trials', type=int, default=200,
+    parser.add_argument('--algorithms', type=comma_list(ALGORITHMS), default=ALGORITHMS,
+                        help=f'comma list of {",".join(ALGORITHMS)} (default: all)')
+    parser.add_argument('--actions', type=action_counts, default=[4, 8, 16, 32, 64],
+                        help='comma list of numbers of actions m >= 2 (default: 4,8,16,32,64)')
+    parser.add_argument('--runs', type=positive_int, default=100,
+                        help='runs per curve (default: 100)')
+    parser.add_argument('--trials', type=positive_int, default=200,
                         help='trials (episodes) per run (default: 200)')
-    parser.add_argument('--seed', type=int, default=0, help='master seed (default: 0)')
-    parser.add_argument('--jobs', type=int, default=os.cpu_count() or 1,
+    parser.add_argument('--seed', type=nonnegative_int, default=0,
+                        help='master seed (default: 0)')
+    parser.add_argument('--jobs', type=positive_int, default=os.cpu_count() or 1,
                         help='worker threads (default: number of CPUs); results do not '
                              'depend on it')
     parser.add_argument('--out', default='runs/puddle', help='output folder')
-    parser.add_argument('--dp-grid', type=int, default=201,
-                        help='grid points per side for the optimal floor (default: 201)')
-    parser.add_argument('--no-plots', action='store_true', help='skip the PNG figures')
+    parser.add_argument('--dp-grid', type=dp_grid, default=DEFAULT_GRID,
+                        help='grid points per side for the optimal floor '
+                             f'(default: {DEFAULT_GRID})')
+    add_no_plot(parser, 'the PNG figures')
 
 
 def _error(message):
@@ -47,55 +79,27 @@ def _error(message):
     return 2
 
 
-def _parse_list(text, name):
-    items = [t.strip() for t in str(text).split(',')]
-    if not items or any(not t for t in items):
-        raise ValueError(f'--{name} must be a comma-separated list, got {text!r}')
-    return items
-
-
-def _check(args):
-    """Return (algorithms, actions) or raise ValueError naming the bad option."""
-    from btac_ros.core.fast.sweep import ALGORITHMS
-    algorithms = _parse_list(args.algorithms, 'algorithms')
-    for a in algorithms:
-        if a not in ALGORITHMS:
-            raise ValueError(f'unknown algorithm {a!r} in --algorithms '
-                             f'(choose from {",".join(ALGORITHMS)})')
-    if len(set(algorithms)) != len(algorithms):
-        raise ValueError('--algorithms lists an algorithm twice')
-    actions = []
-    for t in _parse_list(args.actions, 'actions'):
-        try:
-            m = int(t)
-        except ValueError:
-            raise ValueError(f'--actions entries must be integers, got {t!r}') from None
-        if m < 2:
-            raise ValueError(f'--actions entries must be >= 2, got {m}')
-        actions.append(m)
-    if len(set(actions)) != len(actions):
-        raise ValueError('--actions lists a number twice')
-    for name in ('runs', 'trials', 'jobs'):
-        if getattr(args, name) < 1:
-            raise ValueError(f'--{name} must be >= 1, got {getattr(args, name)}')
-    if args.seed < 0:
-        raise ValueError(f'--seed must be >= 0, got {args.seed}')
-    if args.dp_grid < 11:
-        raise ValueError(f'--dp-grid must be >= 11, got {args.dp_grid}')
-    return algorithms, sorted(actions)
-
-
 def write_curves(path, algorithms, actions, result):
     """Write curves.csv (fixed float format, so the same costs give the same bytes)."""
-    from btac_ros.core.fast.sweep import learning_curves
     with open(path, 'w', newline='') as f:
-        f.write('algorithm,actions,trial,mean_cost,se_cost,runs\n')
+        writer = csv.writer(f, lineterminator='\n')
+        writer.writerow(('algorithm', 'actions', 'trial', 'mean_cost', 'se_cost', 'runs'))
         for a in algorithms:
             for m in actions:
                 costs = result.costs[(a, m)]
                 mean, se = learning_curves(costs)
                 for t in range(costs.shape[1]):
-                    f.write(f'{a},{m},{t + 1},{mean[t]:.6f},{se[t]:.6f},{costs.shape[0]}\n')
+                    writer.writerow((a, m, t + 1, f'{mean[t]:.6f}', f'{se[t]:.6f}',
+                                     costs.shape[0]))
+
+
+def write_optimum(path, actions, optimum):
+    """Write optimum.csv: ``actions,optimal_cost`` per m."""
+    with open(path, 'w', newline='') as f:
+        writer = csv.writer(f, lineterminator='\n')
+        writer.writerow(('actions', 'optimal_cost'))
+        for m in actions:
+            writer.writerow((m, f'{optimum[m]:.6f}'))
 
 
 def summary_table(algorithms, actions, result, optimum, n_trials):
@@ -127,21 +131,12 @@ def summary_table(algorithms, actions, result, optimum, n_trials):
 
 
 def run(args):
-    try:
-        algorithms, actions = _check(args)
-    except ValueError as exc:
-        return _error(str(exc))
+    algorithms, actions = args.algorithms, args.actions
     out = Path(args.out)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         return _error(f'cannot create --out {str(out)!r}: {exc.strerror}')
-    from tqdm import tqdm
-
-    from btac_ros.core.fast.sweep import learning_curves, run_sweep
-    from btac_ros.core.puddle_dp import optimal_costs
-    from btac_ros.experiments.plots import plot_curves
-
     total = len(algorithms) * len(actions) * args.runs
     start = time.perf_counter()
     with tqdm(total=total, unit='run', file=sys.stderr, desc='btac puddle',
@@ -151,11 +146,8 @@ def run(args):
     wall = time.perf_counter() - start
     optimum = optimal_costs(actions, n=args.dp_grid)
     write_curves(out / 'curves.csv', algorithms, actions, result)
-    with open(out / 'optimum.csv', 'w', newline='') as f:
-        f.write('actions,optimal_cost\n')
-        for m in actions:
-            f.write(f'{m},{optimum[m]:.6f}\n')
-    if not args.no_plots:
+    write_optimum(out / 'optimum.csv', actions, optimum)
+    if not args.no_plot:
         trials = np.arange(1, args.trials + 1)
         for a in algorithms:
             curves = {m: (trials, learning_curves(result.costs[(a, m)])[0]) for m in actions}

@@ -1,84 +1,134 @@
-"""``btac robot``: the paper's Fig. 14 (BTAC vs flat actor-critic on Robots A and B) in PyBullet.
+"""``btac robot``: the paper's Fig. 14 (BTAC vs flat actor-critic) on the simulated robots.
 
-Each run is one 3000-step life of a learner on one simulated robot (no episodes, as in
-sec. 5): observe the commanded joint indices (i1, i2), pick one of 64 target pairs, get the
-clipped wheel pulses of the 0.2 s step as reward. Parameters of sec. 5: gamma = 0.9,
-alpha_pi = 0.1, alpha_v = 0.1, lambda_v = lambda_pi = 0.9; tile coding of Fig. 6 over the two
-joint indices; BTAC's tree alternates joint 1 / joint 2 layer by layer.
+Each run is one life of a learner on one simulated robot (no episodes, as in sec. 5): observe
+the commanded joint indices (i1, ..., iN), pick one of P^N joint targets, get the clipped wheel
+pulses of the 0.2 s step as reward. Runs last 3000 steps on Robots A and B (sec. 5) and 5000 on
+Robot C unless ``--steps`` says otherwise. The learner rates come from a settings profile of
+``btac_ros.core.settings`` (``--settings paper``, the default, is sec. 5: gamma = 0.9,
+alpha_pi = alpha_v = 0.1, lambda_v = lambda_pi = 0.9); tile coding of Fig. 6 over the two joint
+indices (``make_coder('auto', N)``: that coding for two joints, pairs of joints for more);
+BTAC's tree alternates joint 1 / joint 2 layer by layer.
 
-State coding: joint index i in 0..7 goes to u = (i + 0.5) / 8 in the tile box [0, 1]. Eight
+State coding (``btac_ros.core.state_coding.state_point``): joint index i in 0..7 goes to
+u = (i + 0.5) / 8 in the tile box [0, 1]. Eight
 indices cannot each get their own cell of the finest 7 x 7 grid; with this mapping only
 indices 3 and 4 share a 7-grid cell (the middle one) and the 2 x 2 grid (and 4 x 4, 6 x 6)
 tells them apart, so the 64 states have 64 linearly independent feature vectors (any value
 function of the 64 states is representable). The mapping u = i / 7 would merge 6 and 7 in
 every grid (rank 49).
 
-Outputs in ``--out``: ``distance.csv`` (robot,algorithm,seed,step,distance_cm; algorithm
-'btac', 'flat', optionally 'random' (uniformly random actions), and 'gait' for the
-hand-written reference), ``distance.png``, and a summary on stdout.
+Algorithms (learners from ``btac_ros.core.agents``): 'btac' (the default tree layout of
+``config/learner.yaml``, alternating), 'btac-alternating', 'btac-sequential', 'btac-factored'
+(one tree per joint, sec. 6), 'flat' (Boltzmann over the joint actions, eq. 10),
+'flat-factored' (one Boltzmann policy per joint, not in the paper) and 'random' (uniformly
+random actions, for comparison). A learner whose actor would not fit in memory on a robot
+(flat over Robot C's 8^8 joint actions) is refused with one line.
+
+Every run is seeded by its seed alone (the same seed gives the same start pose and random
+numbers to every algorithm and setting: paired runs), so the results do not depend on the
+executor (``--executor local|ray``) or the number of workers.
+
+Outputs in ``--out``: ``distance.csv`` (robot,algorithm,seed,step,distance_cm; 'gait' rows are
+the hand-written reference), ``distance.png``, and a summary on stdout.
 """
-from concurrent.futures import ProcessPoolExecutor
-import contextlib
 import csv
-import multiprocessing
-import os
+import math
 import pathlib
 import sys
 import time
+from typing import NamedTuple
 
 import numpy as np
 
-from btac_ros.robots.wheel import MeasuringWheel
+from btac_ros.control.config import LearnerConfig
+from btac_ros.core.agents import check_actor_memory, make_agent, make_coder, state_point, \
+    TREE_LAYOUTS
+from btac_ros.core.settings import PAPER_ROBOT, PAPER_TASK, ROBOT_PROFILES
+from btac_ros.experiments import executors
+from btac_ros.experiments.args import add_no_plot, comma_list, nonnegative_int, positive_int
+from btac_ros.robots.models import model, ROBOTS
 
-ALGORITHMS = ('btac', 'flat')
+DEFAULT_LAYOUT = LearnerConfig().tree_layout  # 'btac' = config/learner.yaml's tree_layout
+MAX_ACTOR_MB = LearnerConfig().max_actor_mb
+LEARNERS = ('btac',) + tuple(f'btac-{layout}' for layout in TREE_LAYOUTS) + ('flat',
+                                                                            'flat-factored')
 REFERENCES = ('random',)  # optional: uniformly random actions, for comparison
-ROBOTS = ('a', 'b')
-PAPER = {'gamma': 0.9, 'alpha_pi': 0.1, 'alpha_v': 0.1, 'lambda_v': 0.9, 'lambda_pi': 0.9}
+ALGORITHMS = LEARNERS + REFERENCES
+DEFAULT_STEPS = {'a': PAPER_TASK.steps, 'b': PAPER_TASK.steps, 'c': 5000}
 SPEED_WINDOW = 200  # steps of the trailing window that defines "gait speed at step t"
 LAST = 1000  # the summary's "distance over the last 1000 steps"
-POSITIONS = 8
-CM_PER_PULSE = MeasuringWheel().metres_per_pulse * 100.0  # 0.0471 cm
+CM_PER_PULSE = math.pi * PAPER_TASK.wheel_diameter / PAPER_TASK.pulses_per_rev * 100.0
 # Rough CPU ms per step (benchmarks/bench_robot.py), only to start the longest tasks first.
-STEP_COST_MS = {'a': 1.25, 'b': 1.45, 'btac': 0.07, 'flat': 0.085, 'random': 0.0, 'gait': 0.0}
-# Worker processes run one single-threaded simulation each: BLAS thread pools on 2-vectors
-# only spin and steal the other core.
-WORKER_ENV = {'OMP_NUM_THREADS': '1', 'OPENBLAS_NUM_THREADS': '1', 'MKL_NUM_THREADS': '1'}
+STEP_COST_MS = {'a': 1.25, 'b': 1.45, 'c': 4.0, 'flat': 0.085, 'random': 0.0, 'gait': 0.0}
+LEARNER_COST_MS = 0.07
+
+
+class Task(NamedTuple):
+    """One run: a learner (or 'gait', 'random') on one robot, one seed, one settings profile."""
+
+    robot: str
+    algorithm: str
+    seed: int
+    steps: int
+    settings: object = PAPER_ROBOT
 
 
 def add_arguments(parser):
-    parser.add_argument('--steps', type=int, default=3000, help='control steps per run (3000)')
-    parser.add_argument('--runs', type=int, default=20, help='seeds per robot and algorithm (20)')
+    parser.add_argument('--steps', type=positive_int, default=None,
+                        help='control steps per run (3000 on Robots A and B, 5000 on C)')
+    parser.add_argument('--runs', type=positive_int, default=20,
+                        help='seeds per robot and algorithm (20)')
     parser.add_argument('--out', default='runs/robot', help='output folder (runs/robot)')
-    parser.add_argument('--seed', type=int, default=0, help='base seed; run k uses seed + k (0)')
-    parser.add_argument('--jobs', type=int, default=2, help='worker processes (2)')
-    parser.add_argument('--robots', default='a,b', help="comma list of 'a', 'b' (a,b)")
-    parser.add_argument('--algorithms', default='btac,flat',
-                        help='comma list of btac, flat, random (btac,flat)')
-    parser.add_argument('--no-plot', action='store_true', help='skip distance.png')
+    parser.add_argument('--seed', type=nonnegative_int, default=0,
+                        help='base seed; run k uses seed + k (0)')
+    parser.add_argument('--robots', type=comma_list(ROBOTS), default=('a', 'b'),
+                        help=f'comma list of {", ".join(ROBOTS)} (a,b)')
+    parser.add_argument('--algorithms', type=comma_list(ALGORITHMS), default=('btac', 'flat'),
+                        help=f'comma list of {", ".join(ALGORITHMS)} (btac,flat)')
+    parser.add_argument('--settings', choices=tuple(ROBOT_PROFILES), default='paper',
+                        help="learner rates: 'paper' (sec. 5, the reproduction) or another "
+                             'profile of btac_ros.core.settings.ROBOT_PROFILES (paper)')
+    add_executor_arguments(parser)
+    add_no_plot(parser, 'distance.png')
 
 
-def state_point(index):
-    """Return the tile-box point (u1, u2) of the joint index pair ``index``: (i + 0.5) / 8."""
-    # Not in the paper (it only says Fig. 6's tile coding is used): see the module docstring.
-    return (np.asarray(index, dtype=np.float64) + 0.5) / POSITIONS
+def add_executor_arguments(parser):
+    """Add ``--jobs``, ``--executor`` and ``--address`` (shared with ``btac sweep``)."""
+    parser.add_argument('--jobs', type=positive_int, default=2,
+                        help='worker processes, or CPUs of a local Ray instance (2)')
+    parser.add_argument('--executor', choices=executors.EXECUTORS, default='local',
+                        help="'local' processes or 'ray' (pip install '.[cluster]') (local)")
+    parser.add_argument('--address', default=None,
+                        help='with --executor ray: address of an existing Ray cluster')
 
 
-def make_learner(algorithm, rng):
-    """Return (ActorCritic with the sec. 5 parameters, TileCoder) for 'btac' or 'flat'."""
-    from btac_ros.core.actor_critic import ActorCritic
-    from btac_ros.core.softmax_policy import SoftmaxPolicy
-    from btac_ros.core.tile_coding import TileCoder
-    from btac_ros.core.tree_policy import BinaryTreePolicy
-    coder = TileCoder()
-    if algorithm == 'btac':
-        # Flat action a = 8 * i1 + i2; layers split joint 1, joint 2, joint 1, ... (sec. 5).
-        policy = BinaryTreePolicy.grid((POSITIONS, POSITIONS), coder.n_features,
-                                       order='alternating')
-    elif algorithm == 'flat':
-        policy = SoftmaxPolicy(POSITIONS * POSITIONS, coder.n_features)
-    else:
-        raise ValueError(f"algorithm must be 'btac' or 'flat', got {algorithm!r}")
-    return ActorCritic(policy, coder.n_features, rng=rng, **PAPER), coder
+def algorithm_spec(algorithm):
+    """Return (factory algorithm, tree layout) of a ``btac robot`` algorithm name."""
+    if algorithm not in LEARNERS:
+        raise ValueError(f'algorithm must be one of {", ".join(LEARNERS)}, got {algorithm!r}')
+    if algorithm.startswith('btac-'):
+        return 'btac', algorithm[len('btac-'):]
+    return algorithm, DEFAULT_LAYOUT
+
+
+def make_learner(algorithm, rng, settings=PAPER_ROBOT, shape=(8, 8)):
+    """Return (ActorCritic with the rates of ``settings``, state coder) for a learner.
+
+    ``shape``: positions per joint. The coder is ``make_coder('auto', N)``: Fig. 6's tile
+    coding for N = 2; 'btac' uses the default tree layout of ``config/learner.yaml``.
+    """
+    kind, layout = algorithm_spec(algorithm)
+    coder = make_coder('auto', len(shape))
+    agent = make_agent(kind, layout, shape, coder.n_features, rates=settings, rng=rng)
+    return agent, coder
+
+
+def check_memory(algorithm, shape):
+    """Raise ValueError (one line) when the actor of ``algorithm`` over ``shape`` is too big."""
+    kind, layout = algorithm_spec(algorithm)
+    coder = make_coder('auto', len(shape))
+    check_actor_memory(kind, layout, shape, coder.n_features, MAX_ACTOR_MB,
+                       n_active=coder.n_active)
 
 
 def run_seeds(seed):
@@ -87,18 +137,29 @@ def run_seeds(seed):
     return int(env_ss.generate_state(1)[0]), np.random.default_rng(learner_ss)
 
 
-def run_learner(env, algorithm, seed, steps):
+def run_learner(env, algorithm, seed, steps, settings=PAPER_ROBOT):
     """Run one learner life of ``steps`` steps; return the accumulated reward (pulses) per step.
 
-    The same ``seed`` gives the same start pose for every algorithm (paired runs).
+    The same ``seed`` gives the same start pose and random numbers for every algorithm and
+    setting (paired runs).
     """
     env_seed, rng = run_seeds(seed)
     if algorithm == 'random':
         return run_random(env, env_seed, rng, steps)
-    agent, coder = make_learner(algorithm, rng)
-    features = [coder.active(state_point(divmod(s, POSITIONS))) for s in range(POSITIONS ** 2)]
+    shape = (env.n_positions,) * env.n_joints
+    agent, coder = make_learner(algorithm, rng, settings, shape)
+    strides = np.cumprod((1,) + shape[::-1])[:-1][::-1]
+    features = {}
+
+    def active(obs):
+        # One coder call per state visited (P^N states are too many to list at N = 8).
+        s = int(obs @ strides)
+        if s not in features:
+            features[s] = coder.active(state_point(obs, env.n_positions))
+        return features[s]
+
     obs, _ = env.reset(seed=env_seed)
-    action = agent.start(features[obs[0] * POSITIONS + obs[1]])
+    action = agent.start_trusted(*active(obs))
     total = 0
     out = np.empty(steps, dtype=np.int64)
     for t in range(steps):
@@ -106,15 +167,15 @@ def run_learner(env, algorithm, seed, steps):
         total += int(reward)
         out[t] = total
         # The run ends after `steps` steps: bootstrap on V(s_T) (truncation).
-        action = agent.step(reward, features[obs[0] * POSITIONS + obs[1]],
-                            terminated=terminated, truncated=t == steps - 1)
+        action = agent.step_trusted(float(reward), *active(obs), terminated=terminated,
+                                    truncated=t == steps - 1)
     return out
 
 
 def run_random(env, env_seed, rng, steps):
     """Return the accumulated reward (pulses) per step of uniformly random actions."""
     env.reset(seed=env_seed)
-    actions = rng.integers(0, POSITIONS ** 2, steps)
+    actions = rng.integers(0, env.n_actions, steps)
     total = 0
     out = np.empty(steps, dtype=np.int64)
     for t in range(steps):
@@ -130,7 +191,7 @@ def run_reference_gait(env, steps):
     total = 0
     out = np.empty(steps, dtype=np.int64)
     for t in range(steps):
-        total += int(env.step(gait_action(env.robot, t))[1])
+        total += int(env.step(gait_action(env.robot, t, env.n_positions))[1])
         out[t] = total
     return out
 
@@ -147,52 +208,43 @@ def _env(robot):
 
 
 def run_task(task):
-    """Run one (robot, algorithm, seed, steps) task; algorithm 'gait' runs the reference."""
-    robot, algorithm, seed, steps = task
-    env = _env(robot)
-    if algorithm == 'gait':
-        return task, run_reference_gait(env, steps)
-    return task, run_learner(env, algorithm, seed, steps)
+    """Run one :class:`Task`; algorithm 'gait' runs the reference. Returns the pulse curve."""
+    env = _env(task.robot)
+    if task.algorithm == 'gait':
+        return run_reference_gait(env, task.steps)
+    return run_learner(env, task.algorithm, task.seed, task.steps, task.settings)
 
 
 def task_cost(task):
-    """Return the estimated CPU cost (ms) of one (robot, algorithm, seed, steps) task."""
-    robot, algorithm, _, steps = task
-    return steps * (STEP_COST_MS[robot] + STEP_COST_MS[algorithm])
+    """Return the estimated CPU cost (ms) of one :class:`Task`."""
+    robot, algorithm, _, steps = task[:4]
+    learner = STEP_COST_MS.get(algorithm, LEARNER_COST_MS)
+    return steps * (STEP_COST_MS[robot] + learner)
 
 
-@contextlib.contextmanager
-def _environ(values):
-    """Set the environment variables ``values`` inside the block, then restore them."""
-    saved = {k: os.environ.get(k) for k in values}
-    os.environ.update(values)
-    try:
-        yield
-    finally:
-        for k, v in saved.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
+def make_tasks(robots, algorithms, seeds, steps, settings=PAPER_ROBOT):
+    """Return the tasks of a sweep (one gait per robot first), longest first.
 
-
-def run_sweep(robots, algorithms, seeds, steps, jobs):
-    """Run every task, ``jobs`` worker processes (1 = in this process); return {task: curve}.
-
-    Tasks start longest first, so the workers finish together. Workers are fresh ('spawn')
-    processes with single-threaded BLAS (:data:`WORKER_ENV`); each run is seeded by its task,
-    so the result does not depend on the process layout.
+    ``steps``: {robot: steps}. The sort is stable: equal costs keep their order.
     """
-    tasks = [(r, 'gait', 0, steps) for r in robots]
-    tasks += [(r, a, s, steps) for s in seeds for r in robots for a in algorithms]
-    tasks.sort(key=task_cost, reverse=True)  # stable: equal costs keep their order
-    if jobs == 1:
-        return dict(map(run_task, tasks))
-    with ProcessPoolExecutor(max_workers=jobs,
-                             mp_context=multiprocessing.get_context('spawn')) as pool:
-        with _environ(WORKER_ENV):  # the workers start (and read it) while map submits
-            curves = pool.map(run_task, tasks, chunksize=1)
-        return dict(curves)
+    tasks = [Task(r, 'gait', 0, steps[r]) for r in robots]
+    tasks += [Task(r, a, s, steps[r], settings) for s in seeds for r in robots
+              for a in algorithms]
+    return sorted(tasks, key=task_cost, reverse=True)
+
+
+def run_sweep(robots, algorithms, seeds, steps, jobs=1, executor='local', address=None,
+              settings=PAPER_ROBOT):
+    """Run every task; return {(robot, algorithm, seed, steps): curve}.
+
+    ``steps``: an int or {robot: steps}. Tasks start longest first, so the workers finish
+    together; each run is seeded by its task, so the result does not depend on the layout.
+    """
+    if not isinstance(steps, dict):
+        steps = dict.fromkeys(robots, steps)
+    tasks = make_tasks(robots, algorithms, seeds, steps, settings)
+    return {task[:4]: curve for task, curve in executors.run(run_task, tasks, executor, jobs,
+                                                              address)}
 
 
 def trailing_speed(curve, window=SPEED_WINDOW):
@@ -209,69 +261,79 @@ def first_step_above(curve, threshold, window=SPEED_WINDOW):
     return int(hits[0]) + window + 1 if hits.size else None
 
 
-def summarise(results, robots, algorithms, seeds, steps, cm_per_pulse):
-    """Return the summary lines (distances in cm)."""
-    last = min(LAST, steps)
-    lines = [f'distance over the last {last} steps (cm), mean +- sd over {len(seeds)} seeds '
-             f'[min, max]:']
+def last_distance(curve_cm, last=LAST):
+    """Return the distance covered over the last ``last`` steps (all of them if fewer)."""
+    curve_cm = np.asarray(curve_cm)
+    steps = curve_cm.shape[-1]
+    return curve_cm[..., -1] - (curve_cm[..., -last - 1] if last < steps else 0.0)
+
+
+def summarise(results, robots, algorithms, seeds, steps, cm_per_pulse=CM_PER_PULSE):
+    """Return the summary lines (distances in cm); ``steps``: {robot: steps}."""
+    n = len(seeds)
+    lines = [f'distance over the last {LAST} steps (or the whole run if shorter), cm, '
+             f'mean +- sd over {n} seeds [min, max]:']
     for r in robots:
-        gait = results[(r, 'gait', 0, steps)] * cm_per_pulse
-        g_last = gait[-1] - (gait[-last - 1] if last < steps else 0.0)
-        lines.append(f'  robot {r} gait   {g_last:8.1f}  (hand-written, deterministic)')
+        gait = results[(r, 'gait', 0, steps[r])] * cm_per_pulse
+        lines.append(f'  robot {r} gait   {last_distance(gait):8.1f}  (hand-written, '
+                     f'deterministic)')
         for a in algorithms:
-            d = np.array([results[(r, a, s, steps)] for s in seeds]) * cm_per_pulse
-            d_last = d[:, -1] - (d[:, -last - 1] if last < steps else 0.0)
+            d = np.array([results[(r, a, s, steps[r])] for s in seeds]) * cm_per_pulse
+            d_last = last_distance(d)
             lines.append(f'  robot {r} {a:6s} {d_last.mean():8.1f} +- {d_last.std():6.1f} '
-                         f'[{d_last.min():.1f}, {d_last.max():.1f}]; total at step {steps}: '
+                         f'[{d_last.min():.1f}, {d_last.max():.1f}]; total at step {steps[r]}: '
                          f'{d[:, -1].mean():.1f}')
     lines.append(f'gait speed at step t = distance over the trailing {SPEED_WINDOW} steps / '
                  f'{SPEED_WINDOW}; reference = mean speed of the hand-written gait over the run')
     for r in robots:
-        gait = results[(r, 'gait', 0, steps)] * cm_per_pulse
-        ref = gait[-1] / steps
+        gait = results[(r, 'gait', 0, steps[r])] * cm_per_pulse
+        ref = gait[-1] / steps[r]
         lines.append(f'  robot {r}: hand-written gait {ref:.3f} cm/step; half = {ref / 2:.3f}')
         for a in algorithms:
-            d = np.array([results[(r, a, s, steps)] for s in seeds]) * cm_per_pulse
+            d = np.array([results[(r, a, s, steps[r])] for s in seeds]) * cm_per_pulse
             mean_hit = first_step_above(d.mean(axis=0), ref / 2)
             hits = [first_step_above(c, ref / 2) for c in d]
             got = sorted(h for h in hits if h is not None)
             median = f'{int(np.median(got))}' if got else 'n/a'
             lines.append(f'    {a:6s} mean curve first beats half at step '
                          f'{mean_hit if mean_hit is not None else "never"}; per seed: '
-                         f'{len(got)}/{len(seeds)} do, median step {median}')
+                         f'{len(got)}/{n} do, median step {median}')
     return lines
 
 
-def write_csv(path, results, robots, algorithms, seeds, steps, cm_per_pulse):
+def write_csv(path, results, robots, algorithms, seeds, steps, cm_per_pulse=CM_PER_PULSE):
     """Write distance.csv: robot,algorithm,seed,step,distance_cm (step 1..steps)."""
     with open(path, 'w', newline='') as f:
         w = csv.writer(f)
         w.writerow(['robot', 'algorithm', 'seed', 'step', 'distance_cm'])
-        keys = [(r, 'gait', 0, steps) for r in robots]
-        keys += [(r, a, s, steps) for r in robots for a in algorithms for s in seeds]
+        keys = [(r, 'gait', 0, steps[r]) for r in robots]
+        keys += [(r, a, s, steps[r]) for r in robots for a in algorithms for s in seeds]
         for key in keys:
             r, a, s, _ = key
             cm = results[key] * cm_per_pulse
             w.writerows((r, a, s, t + 1, f'{d:.4f}') for t, d in enumerate(cm))
 
 
-def plot(path, results, robots, algorithms, seeds, steps, cm_per_pulse):
+COLOURS = {'btac': 'tab:blue', 'btac-alternating': 'tab:cyan', 'btac-sequential': 'tab:green',
+           'btac-factored': 'tab:purple', 'flat': 'tab:red', 'random': 'tab:grey'}
+LABELS = {'btac': 'binary-tree AC', 'flat': 'flat AC', 'random': 'random actions'}
+
+
+def plot(path, results, robots, algorithms, seeds, steps, cm_per_pulse=CM_PER_PULSE):
     """Save the Fig. 14 analogue: accumulated distance vs step, one panel per robot."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
-    colours = {'btac': 'tab:blue', 'flat': 'tab:red', 'random': 'tab:grey'}
-    labels = {'btac': 'binary-tree AC', 'flat': 'flat AC', 'random': 'random actions'}
     fig, axes = plt.subplots(1, len(robots), figsize=(5.5 * len(robots), 4), squeeze=False)
-    t = np.arange(1, steps + 1)
     for ax, r in zip(axes[0], robots):
+        t = np.arange(1, steps[r] + 1)
         for a in algorithms:
-            d = np.array([results[(r, a, s, steps)] for s in seeds]) * cm_per_pulse
+            d = np.array([results[(r, a, s, steps[r])] for s in seeds]) * cm_per_pulse
             lo, hi = np.percentile(d, [10, 90], axis=0)
-            ax.fill_between(t, lo, hi, color=colours[a], alpha=0.2, lw=0)
-            ax.plot(t, d.mean(axis=0), color=colours[a],
-                    label=f'{labels[a]} (mean, 10-90 % of {len(seeds)} seeds)')
-        ax.plot(t, results[(r, 'gait', 0, steps)] * cm_per_pulse, 'k--', lw=1,
+            ax.fill_between(t, lo, hi, color=COLOURS[a], alpha=0.2, lw=0)
+            ax.plot(t, d.mean(axis=0), color=COLOURS[a],
+                    label=f'{LABELS.get(a, a)} (mean, 10-90 % of {len(seeds)} seeds)')
+        ax.plot(t, results[(r, 'gait', 0, steps[r])] * cm_per_pulse, 'k--', lw=1,
                 label='hand-written gait')
         ax.set_title(f'Robot {r.upper()} (PyBullet)')
         ax.set_xlabel('step (0.2 s)')
@@ -283,45 +345,64 @@ def plot(path, results, robots, algorithms, seeds, steps, cm_per_pulse):
     plt.close(fig)
 
 
-def _parse_list(text, allowed, name):
-    items = [x.strip() for x in text.split(',') if x.strip()]
-    bad = [x for x in items if x not in allowed]
-    if not items or bad or len(set(items)) != len(items):
-        raise ValueError(f'--{name} must be a comma list of distinct {"/".join(allowed)}, '
-                         f'got {text!r}')
-    return tuple(items)
+def robot_shape(robot):
+    """Return the joint-target grid (P, ..., P) of ``robot``: positions per joint."""
+    m = model(robot)
+    return (m.servo.positions,) * m.n_joints
+
+
+def check_learners(robots, algorithms):
+    """Return a one-line error if a learner does not fit in memory on a robot, else None."""
+    for r in robots:
+        for a in algorithms:
+            if a in LEARNERS:
+                try:
+                    check_memory(a, robot_shape(r))
+                except ValueError as exc:
+                    return f'--algorithms {a} on robot {r}: {exc}'
+    return None
+
+
+def check_out(out, command):
+    """Return ``out`` as a Path, or print one line and return None if it is not a folder."""
+    out = pathlib.Path(out)
+    if out.exists() and not out.is_dir():
+        print(f'btac {command}: error: argument --out: {out} exists and is not a folder',
+              file=sys.stderr)
+        return None
+    return out
 
 
 def run(args):
-    try:
-        for name in ('steps', 'runs', 'jobs'):
-            if getattr(args, name) < 1:
-                raise ValueError(f'--{name} must be >= 1, got {getattr(args, name)}')
-        if args.seed < 0:
-            raise ValueError(f'--seed must be >= 0, got {args.seed}')
-        robots = _parse_list(args.robots, ROBOTS, 'robots')
-        algorithms = _parse_list(args.algorithms, ALGORITHMS + REFERENCES, 'algorithms')
-        out = pathlib.Path(args.out)
-        if out.exists() and not out.is_dir():
-            raise ValueError(f'--out {out} exists and is not a folder')
-    except ValueError as exc:
-        print(f'btac robot: error: {exc}', file=sys.stderr)
+    out = check_out(args.out, 'robot')
+    if out is None:
         return 2
     out.mkdir(parents=True, exist_ok=True)
+    robots, algorithms = args.robots, args.algorithms
     seeds = [args.seed + k for k in range(args.runs)]
-    jobs = min(args.jobs, os.cpu_count() or 1, len(seeds) * len(robots) * len(algorithms))
+    steps = {r: args.steps or DEFAULT_STEPS[r] for r in robots}
+    settings = ROBOT_PROFILES[args.settings]
+    message = check_learners(robots, algorithms)
+    if message:
+        print(f'btac robot: error: {message}', file=sys.stderr)
+        return 2
     start = time.perf_counter()
-    results = run_sweep(robots, algorithms, seeds, args.steps, max(jobs, 1))
+    try:
+        results = run_sweep(robots, algorithms, seeds, steps, args.jobs, args.executor,
+                            args.address, settings)
+    except executors.ExecutorError as exc:
+        print(f'btac robot: error: {exc}', file=sys.stderr)
+        return 2
     wall = time.perf_counter() - start
-    cm_per_pulse = CM_PER_PULSE
-    write_csv(out / 'distance.csv', results, robots, algorithms, seeds, args.steps, cm_per_pulse)
+    write_csv(out / 'distance.csv', results, robots, algorithms, seeds, steps)
     if not args.no_plot:
-        plot(out / 'distance.png', results, robots, algorithms, seeds, args.steps, cm_per_pulse)
-    n_steps = args.steps * (len(seeds) * len(robots) * len(algorithms) + len(robots))
+        plot(out / 'distance.png', results, robots, algorithms, seeds, steps)
+    n_steps = sum(steps[r] * (len(seeds) * len(algorithms) + 1) for r in robots)
     print(f'btac robot: {len(robots)} robot(s) x {len(algorithms)} algorithm(s) x '
-          f'{len(seeds)} seed(s) x {args.steps} steps (+ gait) in {wall:.1f} s with '
-          f'{jobs} job(s): {n_steps / wall:.0f} simulated steps/s')
-    for line in summarise(results, robots, algorithms, seeds, args.steps, cm_per_pulse):
+          f'{len(seeds)} seed(s) ({args.settings} settings, steps '
+          f'{"/".join(str(steps[r]) for r in robots)}) + gait in {wall:.1f} s with '
+          f'{args.jobs} {args.executor} job(s): {n_steps / wall:.0f} simulated steps/s')
+    for line in summarise(results, robots, algorithms, seeds, steps):
         print(line)
     print(f'wrote {out / "distance.csv"}' + ('' if args.no_plot else
                                               f' and {out / "distance.png"}'))

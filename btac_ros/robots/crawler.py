@@ -76,8 +76,10 @@ class CrawlerSim:
         :data:`ROBOTS`.
     control_period : float
         Length of one control step in s (paper: about 0.2 s).
-    physics_hz : float
+    physics_hz : float or None
         Physics rate; ``control_period * physics_hz`` must be a whole number of substeps.
+        None takes the robot's default (``RobotModel.physics_hz``: 240 Hz for A and B,
+        120 Hz for C).
     servo : ServoConfig or None
         Servo settings; None takes the robot's default (:func:`default_servo`).
     seed : int
@@ -91,10 +93,12 @@ class CrawlerSim:
 
     """
 
-    def __init__(self, robot='a', *, control_period=0.2, physics_hz=240, servo=None, seed=0,
+    def __init__(self, robot='a', *, control_period=0.2, physics_hz=None, servo=None, seed=0,
                  gui=False, urdf_path=None):
         self.robot = check_robot(robot)
         self.model = model(robot)
+        if physics_hz is None:
+            physics_hz = self.model.physics_hz
         for name, value in (('control_period', control_period), ('physics_hz', physics_hz)):
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f'{name} must be a finite number > 0, got {value!r}')
@@ -148,6 +152,8 @@ class CrawlerSim:
         pb.setGravity(0, 0, -9.81, physicsClientId=cid)
         pb.setPhysicsEngineParameter(numSolverIterations=SOLVER_ITERATIONS,
                                      enableConeFriction=CONE_FRICTION, physicsClientId=cid)
+        if self.model.contact_erp is not None:
+            pb.setPhysicsEngineParameter(contactERP=self.model.contact_erp, physicsClientId=cid)
         self._chunk = None
         self._set_chunk(WHEEL_SUBSTEPS)
         plane = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=cid)

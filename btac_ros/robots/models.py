@@ -37,6 +37,10 @@ class RobotModel:
         Default servo settings (N joint ranges).
     gait : tuple of tuples of int
         The hand-written reference gait: one N-tuple of target indices per control step.
+    physics_hz : float
+        Default physics rate of the simulation in Hz.
+    contact_erp : float or None
+        Bullet's contact error reduction per physics step (None: Bullet's default, 0.2).
 
     """
 
@@ -46,6 +50,8 @@ class RobotModel:
     joint_names: tuple
     servo: ServoConfig
     gait: tuple
+    physics_hz: float = 240.0
+    contact_erp: float = None
 
     def __post_init__(self):
         n = len(self.joint_names)
@@ -80,6 +86,13 @@ MODELS = {
         ('joint1', 'joint2'),
         ServoConfig(low=(-0.2, -0.5), high=(0.8, 0.5), max_speed=2.5),
         ((2, 3), (7, 3), (7, 7), (2, 7), (2, 4), (7, 4), (7, 0), (2, 0))),
+    'c': RobotModel(
+        'c', 'quadruped crawler: a hip (fore and aft) and a knee (foot up) per leg',
+        URDF_DIR / 'robot_c.urdf',
+        ('fl_hip', 'fl_knee', 'fr_hip', 'fr_knee', 'rl_hip', 'rl_knee', 'rr_hip', 'rr_knee'),
+        ServoConfig(low=(-0.5, -0.5) * 4, high=(0.5, 0.5) * 4, max_speed=2.5),
+        ((1, 1, 6, 4, 6, 4, 1, 1), (6, 4, 1, 1, 1, 1, 6, 4)), physics_hz=120.0,
+        contact_erp=0.5),
 }
 
 ROBOTS = tuple(MODELS)

@@ -1,5 +1,12 @@
-"""Node parameters from a table of :class:`btac_ros.control.config.Param`; ``--help``."""
+"""Node parameters from a table of :class:`btac_ros.core.settings.Param`; ``--help``.
+
+Parameters that are not ``live`` are declared read-only: setting one on a running node is
+rejected (rclpy's reason names it); the node applies live ones itself (see its callback).
+"""
 from rcl_interfaces.msg import ParameterDescriptor
+
+READ_ONLY = 'read-only while the node runs: restart it to change this'
+LIVE = 'live: a running node takes a new value at its next step'
 
 
 def wants_help(argv):
@@ -16,21 +23,31 @@ def help_text(prog, params, yaml_name, summary):
     """Return the ``--help`` text: usage and every parameter with its default."""
     width = max(len(p.name) for p in params)
     lines = [f'usage: {prog} [--help] [--ros-args -p NAME:=VALUE ... '
-             f'--params-file config/{yaml_name}]', '', summary, '', 'parameters (default):']
+             f'--params-file config/{yaml_name}]', '', summary, '',
+             'parameters (default; * = live, may change while running):']
     for p in params:
-        lines.append(f'  {p.name:<{width}}  {p.description} ({p.default!r})')
+        mark = '*' if p.live else ' '
+        lines.append(f' {mark}{p.name:<{width}}  {p.description} ({p.default!r})')
     return '\n'.join(lines) + '\n'
 
 
+def plain(value):
+    """Return a parameter value as the configs take it (lists for arrays)."""
+    if value is not None and not isinstance(value, (str, bytes, bool, int, float)):
+        return list(value)
+    return value
+
+
 def declare(node, params):
-    """Declare every parameter (dynamically typed; the config validates) and return values."""
+    """Declare every parameter (dynamically typed; the config validates) and return values.
+
+    Only ``live`` parameters may be set afterwards; the others are read-only.
+    """
     values = {}
     for p in params:
-        descriptor = ParameterDescriptor(description=p.description, dynamic_typing=True)
+        descriptor = ParameterDescriptor(
+            description=p.description, dynamic_typing=True, read_only=not p.live,
+            additional_constraints=LIVE if p.live else READ_ONLY)
         param = node.declare_parameter(p.name, p.default, descriptor)
-        value = param.value
-        # Array parameters come back as array.array or list; the configs take lists.
-        if value is not None and not isinstance(value, (str, bytes, bool, int, float)):
-            value = list(value)
-        values[p.name] = value
+        values[p.name] = plain(param.value)
     return values

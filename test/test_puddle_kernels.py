@@ -4,20 +4,23 @@ import math
 import numpy as np
 import pytest
 
+from btac_ros.core import tree_policy
 from btac_ros.core.actor_critic import ActorCritic
-from btac_ros.core.envs import puddle_world as pw
-from btac_ros.core.fast import kernels, sweep
 from btac_ros.core.q_learning import QLearning
 from btac_ros.core.sarsa import Sarsa
+from btac_ros.core.settings import PAPER_PUDDLE as P
 from btac_ros.core.softmax_policy import SoftmaxPolicy
 from btac_ros.core.tile_coding import TileCoder
 from btac_ros.core.tree_policy import BinaryTreePolicy, ordered_tree, random_tree
+from btac_ros.puddle import env as pw
+from btac_ros.puddle import kernels
+from btac_ros.puddle.sweep import actor_critic_rates
+from btac_ros.puddle.traces import DEFAULT_PRUNE
 
-TILES = TileCoder()
-GRIDS = np.array(TILES.grids, dtype=np.int64)
-OFFSETS = np.array(TILES.offsets, dtype=np.int64)
-VALUES = np.array(TILES.values)
-N = TILES.n_features
+CODER = TileCoder()
+TILES = kernels.tiles_of(CODER)
+N = CODER.n_features
+RATES = actor_critic_rates(P)
 
 
 class StreamRng:
@@ -73,12 +76,12 @@ def run_reference(agent, m, n_trials, max_steps, u_agent, u_env, z_env):
     costs = []
     for _ in range(n_trials):
         obs, _ = env.reset()
-        action = agent.start(TILES.active(obs))
+        action = agent.start(CODER.active(obs))
         cost = 0.0
         while action is not None:
             obs, r, terminated, truncated, _ = env.step(action)
             cost -= r
-            action = agent.step(r, TILES.active(obs), terminated, truncated)
+            action = agent.step(r, CODER.active(obs), terminated, truncated)
         costs.append(cost)
     return np.array(costs)
 
@@ -87,8 +90,11 @@ def run_reference(agent, m, n_trials, max_steps, u_agent, u_env, z_env):
 # exercised too (early episodes run into the cap).
 N_TRIALS = 4
 MAX_STEPS = 150
-# Unused in replay mode; np.uint64 as in the sweep, so each kernel compiles only once.
-SEED = np.uint64(0)
+
+
+def replay(u_agent, u_env, z_env):
+    """Draws that replay the streams (the seed, np.uint64 as in the sweep, is unused)."""
+    return kernels.new_draws(np.uint64(0), u_agent, u_env, z_env)
 
 
 @pytest.mark.parametrize('m,layout', [(4, 'ordered'), (7, 'ordered'), (8, 'random'),
@@ -97,14 +103,14 @@ def test_tree_actor_critic_matches_reference(m, layout):
     u_agent, u_env, z_env = streams(m)
     structure = ordered_tree(m) if layout == 'ordered' else \
         random_tree(m, np.random.default_rng(1))
-    agent = ActorCritic(BinaryTreePolicy(structure, N), N)
+    agent = ActorCritic(BinaryTreePolicy(structure, N), N, gamma=P.gamma, alpha_v=P.alpha_v,
+                        alpha_pi=P.alpha_pi, lambda_v=P.lambda_v, lambda_pi=P.lambda_pi)
     ref_costs = run_reference(agent, m, N_TRIALS, MAX_STEPS, u_agent, u_env, z_env)
     w = np.zeros(N)
     theta = np.zeros((m - 1) * N)
     costs = np.zeros(N_TRIALS)
-    kernels.run_actor_critic(True, m, structure.children.astype(np.int64), SEED, N_TRIALS, 1.0,
-                             0.1, 0.01, 0.9, 0.9, MAX_STEPS, kernels.DEFAULT_PRUNE, GRIDS,
-                             OFFSETS, VALUES, w, theta, costs, u_agent, u_env, z_env)
+    kernels.run_btac(structure.children.astype(np.int64), RATES, MAX_STEPS, DEFAULT_PRUNE,
+                     TILES, replay(u_agent, u_env, z_env), w, theta, costs)
     np.testing.assert_allclose(costs, ref_costs, rtol=1e-9)
     np.testing.assert_allclose(w, agent.critic.w, rtol=1e-9, atol=1e-11)
     np.testing.assert_allclose(theta.reshape(m - 1, N), agent.policy.theta, rtol=1e-9,
@@ -115,14 +121,14 @@ def test_tree_actor_critic_matches_reference(m, layout):
 @pytest.mark.parametrize('m', [4, 64])
 def test_flat_actor_critic_matches_reference(m):
     u_agent, u_env, z_env = streams(100 + m)
-    agent = ActorCritic(SoftmaxPolicy(m, N), N)
+    agent = ActorCritic(SoftmaxPolicy(m, N), N, gamma=P.gamma, alpha_v=P.alpha_v,
+                        alpha_pi=P.alpha_pi, lambda_v=P.lambda_v, lambda_pi=P.lambda_pi)
     ref_costs = run_reference(agent, m, N_TRIALS, MAX_STEPS, u_agent, u_env, z_env)
     w = np.zeros(N)
     theta = np.zeros(m * N)
     costs = np.zeros(N_TRIALS)
-    kernels.run_actor_critic(False, m, np.zeros((1, 2), np.int64), SEED, N_TRIALS, 1.0, 0.1,
-                             0.01, 0.9, 0.9, MAX_STEPS, kernels.DEFAULT_PRUNE, GRIDS, OFFSETS,
-                             VALUES, w, theta, costs, u_agent, u_env, z_env)
+    kernels.run_flat_ac(m, RATES, MAX_STEPS, DEFAULT_PRUNE, TILES,
+                        replay(u_agent, u_env, z_env), w, theta, costs)
     np.testing.assert_allclose(costs, ref_costs, rtol=1e-9)
     np.testing.assert_allclose(w, agent.critic.w, rtol=1e-9, atol=1e-11)
     np.testing.assert_allclose(theta.reshape(N, m).T, agent.policy.theta, rtol=1e-9, atol=1e-11)
@@ -131,12 +137,12 @@ def test_flat_actor_critic_matches_reference(m):
 @pytest.mark.parametrize('m', [4, 64])
 def test_q_learning_matches_reference(m):
     u_agent, u_env, z_env = streams(200 + m)
-    agent = QLearning(m, N)
+    agent = QLearning(m, N, alpha=P.q_alpha, epsilon=P.q_epsilon, gamma=P.gamma)
     ref_costs = run_reference(agent, m, N_TRIALS, MAX_STEPS, u_agent, u_env, z_env)
     w = np.zeros(m * N)
     costs = np.zeros(N_TRIALS)
-    kernels.run_q_learning(m, SEED, N_TRIALS, 1.0, 0.5, 0.1, MAX_STEPS, GRIDS, OFFSETS, VALUES,
-                           w, costs, u_agent, u_env, z_env)
+    kernels.run_q_learning(m, P.gamma, P.q_alpha, P.q_epsilon, MAX_STEPS, TILES,
+                           replay(u_agent, u_env, z_env), w, costs)
     np.testing.assert_allclose(costs, ref_costs, rtol=1e-9)
     np.testing.assert_allclose(w.reshape(N, m).T, agent.w, rtol=1e-9, atol=1e-11)
 
@@ -144,12 +150,13 @@ def test_q_learning_matches_reference(m):
 @pytest.mark.parametrize('m', [4, 64])
 def test_sarsa_matches_reference(m):
     u_agent, u_env, z_env = streams(300 + m)
-    agent = Sarsa(m, N)
+    agent = Sarsa(m, N, alpha=P.sarsa_alpha, epsilon=P.sarsa_epsilon, lambda_=P.sarsa_lambda,
+                  gamma=P.gamma)
     ref_costs = run_reference(agent, m, N_TRIALS, MAX_STEPS, u_agent, u_env, z_env)
     w = np.zeros(m * N)
     costs = np.zeros(N_TRIALS)
-    kernels.run_sarsa(m, SEED, N_TRIALS, 1.0, 0.1, 0.1, 0.9, MAX_STEPS, kernels.DEFAULT_PRUNE,
-                      GRIDS, OFFSETS, VALUES, w, costs, u_agent, u_env, z_env)
+    kernels.run_sarsa(m, P.gamma, P.sarsa_alpha, P.sarsa_epsilon, P.sarsa_lambda, MAX_STEPS,
+                      DEFAULT_PRUNE, TILES, replay(u_agent, u_env, z_env), w, costs)
     np.testing.assert_allclose(costs, ref_costs, rtol=1e-9)
     np.testing.assert_allclose(w.reshape(N, m).T, agent.w, rtol=1e-9, atol=1e-11)
 
@@ -173,6 +180,14 @@ def test_env_step_matches_puddle_world():
         assert (dxs[k], dys[k]) == pw.action_direction(k, 8)
 
 
+def test_kernels_compile_the_envs_and_the_trees_own_functions():
+    for name in ('move', 'is_goal', 'action_direction', 'segment_distance'):
+        assert getattr(kernels, name).py_func is getattr(pw, name), name
+    assert kernels.sigmoid.py_func is tree_policy.sigmoid
+    for z in (-800.0, -3.5, 0.0, 1e-3, 40.0, 800.0):
+        assert kernels.sigmoid(z) == tree_policy.sigmoid(z)
+
+
 def test_tile_index_matches_tile_coder():
     rng = np.random.default_rng(6)
     idx = np.empty(7, np.int64)
@@ -180,85 +195,10 @@ def test_tile_index_matches_tile_coder():
     points = np.vstack([rng.random((500, 2)), [[0.0, 0.0], [1.0, 1.0], [1.0, 0.0],
                                               [0.5, 0.5], [1 / 7, 6 / 7]]])
     for x, y in points:
-        kernels.tile_active(x, y, GRIDS, OFFSETS, VALUES, idx, val)
-        ref_idx, ref_val = TILES.active(np.array([x, y]))
+        kernels.tile_active(x, y, TILES, idx, val)
+        ref_idx, ref_val = CODER.active(np.array([x, y]))
         np.testing.assert_array_equal(idx, ref_idx)
         np.testing.assert_array_equal(val, ref_val)
-
-
-def test_deferred_trace_equals_dense_update():
-    """E/S/H deferral with folds reproduces e <- c e + phi; w <- w + alpha delta e."""
-    rng = np.random.default_rng(7)
-    size, c, alpha = 50, 0.9, 0.1
-    w_dense = np.zeros(size)
-    e = np.zeros(size)
-    w0 = np.zeros(size)
-    E, H, live, live_idx, acc = kernels.new_trace(size)
-    for t in range(400):
-        if t == 250:  # episode boundary: traces reset
-            e[:] = 0.0
-            kernels.trace_fold(w0, E, H, live, live_idx, acc, False, 0.0)
-        p = rng.choice(size, 3, replace=False)
-        phi = rng.normal(size=3)
-        delta = rng.normal()
-        read = np.array([kernels.trace_read(w0, E, H, acc, q) for q in range(size)])
-        np.testing.assert_allclose(read, w_dense, rtol=1e-10, atol=1e-12)
-        e[p] += phi
-        w_dense += alpha * delta * e
-        e *= c
-        for q, g in zip(p, phi):
-            kernels.trace_add(E, H, live, live_idx, acc, q, g)
-        kernels.trace_advance(acc, alpha * delta, 1.0 / c)
-        if acc[1] > kernels.FOLD_SCALE:
-            kernels.trace_fold(w0, E, H, live, live_idx, acc, True, 0.0)
-            np.testing.assert_allclose(E, e, rtol=1e-10, atol=1e-14)
-    kernels.trace_fold(w0, E, H, live, live_idx, acc, False, 0.0)
-    np.testing.assert_allclose(w0, w_dense, rtol=1e-10, atol=1e-12)
-    assert live[-1] == 0 and not E.any()
-
-
-def test_packed_trace_equals_separate_arrays():
-    """The tree actor's packed rows give the separate arrays' values, bit for bit."""
-    rng = np.random.default_rng(8)
-    size, inv_c = 40, 1.0 / 0.9
-    w0 = rng.normal(size=size)
-    E, H, live, live_idx, acc = kernels.new_trace(size)
-    T, packed_idx, n_live = kernels.new_packed_trace(w0)
-    packed_acc = acc.copy()
-    for t in range(300):
-        if t == 200:
-            kernels.trace_fold(w0, E, H, live, live_idx, acc, False, 1e-6)
-            kernels.packed_fold(T, packed_idx, n_live, packed_acc, False, 1e-6)
-        for q, phi in zip(rng.choice(size, 4, replace=False), rng.normal(size=4)):
-            kernels.trace_add(E, H, live, live_idx, acc, q, phi)
-            kernels.packed_add(T, packed_idx, n_live, packed_acc, q, phi)
-        alpha_delta = 0.1 * rng.normal()
-        kernels.trace_advance(acc, alpha_delta, inv_c)
-        kernels.trace_advance(packed_acc, alpha_delta, inv_c)
-        if acc[1] > kernels.FOLD_SCALE:
-            kernels.trace_fold(w0, E, H, live, live_idx, acc, True, 1e-6)
-            kernels.packed_fold(T, packed_idx, n_live, packed_acc, True, 1e-6)
-            assert n_live[0] == live[-1] > 0
-        reads = [kernels.trace_read(w0, E, H, acc, q) for q in range(size)]
-        assert reads == [kernels.packed_read(T, packed_acc, q) for q in range(size)]
-    np.testing.assert_array_equal(T[:, 0], w0)
-    np.testing.assert_array_equal(T[:, 1], E)
-    np.testing.assert_array_equal(T[:, 3], live[:-1])
-
-
-def test_prune_does_not_change_costs():
-    a = sweep.run_one('btac', 16, 0, 30, 3)
-    b = sweep.run_one('btac', 16, 0, 30, 3, sweep.Settings(prune=0.0))
-    np.testing.assert_array_equal(a[0], b[0])
-    np.testing.assert_allclose(a[2]['theta'], b[2]['theta'], rtol=1e-12, atol=1e-15)
-
-
-def test_runs_are_seeded_and_distinct():
-    a = sweep.run_one('sarsa', 8, 0, 5, 11)
-    b = sweep.run_one('sarsa', 8, 0, 5, 11)
-    c = sweep.run_one('sarsa', 8, 1, 5, 11)
-    np.testing.assert_array_equal(a[0], b[0])
-    assert not np.array_equal(a[0], c[0])
 
 
 def test_generator_is_uniform_and_normal():

@@ -1,13 +1,13 @@
 """The modified puddle world of the paper (Fig. 1, sec. 2.2) as a Gymnasium env.
 
 The module-level constants and pure scalar functions (``segment_distance``,
-``puddle_depth``, ``reward_at``, ``is_goal``, ``move``) define the task once.
-They use only ``math`` and plain floats, so a numba kernel can import and
-``njit`` them (or reimplement them and test against them).
+``puddle_depth``, ``reward_at``, ``is_goal``, ``action_direction``, ``move``) define
+the task once. Importing the module registers the env as ``ENV_ID`` with Gymnasium.
 """
 import math
 
 import gymnasium as gym
+from gymnasium.envs.registration import register, registry
 from gymnasium import spaces
 import numpy as np
 
@@ -168,3 +168,11 @@ class PuddleWorldEnv(gym.Env):
         truncated = not terminated and self._steps >= self.max_episode_steps
         return (np.array(self._pos, dtype=np.float64), reward, terminated, truncated,
                 {'puddle_depth': depth})
+
+
+ENV_ID = 'btac_ros/PuddleWorld-v0'
+"""Gymnasium id: ``gymnasium.make(ENV_ID, n_actions=64)`` once this module is imported; the
+step cap is the env's own ``max_episode_steps`` argument, so no TimeLimit wrapper is added."""
+
+if ENV_ID not in registry:
+    register(id=ENV_ID, entry_point='btac_ros.puddle.env:PuddleWorldEnv')

@@ -1,4 +1,4 @@
-"""The optimal floor of the puddle world: value iteration on a grid (issue item 5).
+"""The optimal floor of the puddle world: value iteration on a grid (sec. 4).
 
 For m actions, V*(s) = min_a E[c(s') + V*(s')], s' = clip(s + d_a + xi, 0, 1),
 xi ~ N(0, NOISE_SD^2 I), c(s') = 1 + PENALTY * puddle_depth(s') (the cost of
@@ -17,7 +17,7 @@ learner's curve approaches. Method:
 * The floor is the mean of min_a Q(s, a) over the cell centres with x + y < GOAL_SUM.
 
 ``rollout`` checks it: the greedy policy argmin_a Q(s, a) runs in the real
-dynamics (the fast kernel's env step, tested against ``PuddleWorldEnv``) and its
+dynamics (the kernels' env step, tested against ``PuddleWorldEnv``) and its
 Monte-Carlo mean cost is compared with the DP value.
 """
 import csv
@@ -28,14 +28,15 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-from btac_ros.core.envs import puddle_world
-from btac_ros.core.envs.puddle_world import GOAL_SUM, NOISE_SD, PENALTY
-from btac_ros.core.fast import kernels
-from btac_ros.core.fast.jit_cache import key_cache_on_sources
-from btac_ros.core.fast.kernels import (
-    directions, env_reset, env_step, next_normal_pair, puddle_depth)
+from btac_ros.puddle import env, kernels
+from btac_ros.puddle.env import GOAL_SUM, NOISE_SD, PENALTY
+from btac_ros.puddle.jit_cache import key_cache_on_sources
+from btac_ros.puddle.kernels import directions, env_reset, new_draws, noisy_step, puddle_depth
 
 DEFAULT_GRID = 201
+"""Grid points per side of V (spacing 0.005)."""
+MIN_GRID = 11
+"""Fewest grid points per side accepted."""
 
 
 @njit(cache=True, nogil=True)
@@ -155,14 +156,11 @@ def _value_iteration(m, n, tol, max_iter):
 
 
 @njit(cache=True, nogil=True)
-def _rollout(q_field, pad, h, m, n_episodes, seed, max_steps):
+def _rollout(q_field, pad, h, m, n_episodes, draws, max_steps):
     dx, dy = directions(m)
-    rng = np.array([seed], np.uint64)
-    empty = np.empty(0)
-    pos = np.zeros(3, np.int64)
     costs = np.empty(n_episodes)
     for e in range(n_episodes):
-        x, y = env_reset(rng, empty, pos)
+        x, y = env_reset(draws)
         cost = 0.0
         for _ in range(max_steps):
             best = np.inf
@@ -172,9 +170,7 @@ def _rollout(q_field, pad, h, m, n_episodes, seed, max_steps):
                 if q < best:
                     best = q
                     a_best = a
-            z_x, z_y = next_normal_pair(rng)
-            x, y, r, terminated = env_step(x, y, dx[a_best], dy[a_best], NOISE_SD * z_x,
-                                           NOISE_SD * z_y)
+            x, y, r, terminated = noisy_step(x, y, dx[a_best], dy[a_best], draws)
             cost -= r
             if terminated:
                 break
@@ -188,8 +184,8 @@ class PuddleSolution:
     def __init__(self, m, n=DEFAULT_GRID, tol=1e-6, max_iter=2000):
         if isinstance(m, bool) or not isinstance(m, (int, np.integer)) or m < 2:
             raise ValueError(f'number of actions must be an integer >= 2, got {m!r}')
-        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 11:
-            raise ValueError(f'grid size n must be an integer >= 11, got {n!r}')
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < MIN_GRID:
+            raise ValueError(f'grid size n must be an integer >= {MIN_GRID}, got {n!r}')
         self.m = int(m)
         self.n = int(n)
         self.h = 1.0 / (self.n - 1)
@@ -206,13 +202,13 @@ class PuddleSolution:
         """Return the costs of ``n_episodes`` greedy episodes from uniform starts."""
         seed = int(np.random.SeedSequence(seed).generate_state(1, np.uint64)[0])
         return _rollout(self.q_field, self.pad, self.h, self.m, int(n_episodes),
-                        np.uint64(seed), int(max_steps))
+                        new_draws(np.uint64(seed)), int(max_steps))
 
 
-# The functions above call the kernels and freeze puddle_world's constants: numba's
+# The functions above call the kernels and freeze the env's constants: numba's
 # cache of them, and the CSV cache of the floors, are keyed on all three files.
-SOURCE_STAMP = key_cache_on_sources(globals(), kernels, puddle_world)
-"""SHA-256 of this file, ``kernels.py`` and ``puddle_world.py``."""
+SOURCE_STAMP = key_cache_on_sources(globals(), kernels, env)
+"""SHA-256 of this file, ``kernels.py`` and ``env.py``."""
 
 
 def default_cache_dir():
@@ -249,9 +245,10 @@ def optimal_costs(actions, n=DEFAULT_GRID, cache_dir=None):
             path.parent.mkdir(parents=True, exist_ok=True)
             tmp = path.with_suffix(f'.tmp{os.getpid()}')
             with open(tmp, 'w', newline='') as f:
-                f.write('actions,optimal_cost\n')
+                writer = csv.writer(f, lineterminator='\n')
+                writer.writerow(('actions', 'optimal_cost'))
                 for m in sorted(cached):
-                    f.write(f'{m},{cached[m]:.6f}\n')
+                    writer.writerow((m, f'{cached[m]:.6f}'))
             os.replace(tmp, path)
         except OSError:
             pass

@@ -2,11 +2,12 @@
 import math
 import warnings
 
+import gymnasium
 from gymnasium.utils.env_checker import check_env
 import numpy as np
 import pytest
 
-from btac_ros.core.envs.puddle_world import action_direction, GOAL_SUM, is_goal, move, \
+from btac_ros.puddle.env import action_direction, ENV_ID, GOAL_SUM, is_goal, move, \
     puddle_depth, PuddleWorldEnv, reward_at
 
 
@@ -177,3 +178,17 @@ def test_step_before_reset():
 def test_bad_step_cap():
     with pytest.raises(ValueError, match='max_episode_steps'):
         PuddleWorldEnv(4, max_episode_steps=0)
+
+
+def test_make_puddle_world_matches_direct_construction():
+    made = gymnasium.make(ENV_ID, n_actions=16)
+    direct = PuddleWorldEnv(n_actions=16)
+    assert ENV_ID == 'btac_ros/PuddleWorld-v0'
+    assert made.action_space.n == 16
+    obs_made, _ = made.reset(seed=3)
+    obs_direct, _ = direct.reset(seed=3)
+    np.testing.assert_array_equal(obs_made, obs_direct)
+    step_made = made.step(5)
+    step_direct = direct.step(5)
+    np.testing.assert_array_equal(step_made[0], step_direct[0])
+    assert step_made[1:4] == step_direct[1:4]

@@ -14,33 +14,25 @@ import math
 
 import numpy as np
 
-from btac_ros.core.envs.puddle_world import MAX_EPISODE_STEPS
-from btac_ros.core.fast import kernels
+from btac_ros.core.settings import PuddleSettings, setting
 from btac_ros.core.tile_coding import TileCoder
 from btac_ros.core.tree_policy import ordered_tree, random_tree
-
-ALGORITHMS = ('btac', 'btac-random', 'flat', 'q', 'sarsa')
-"""Algorithm names, in the order of the paper's figures (7, 10, 8, 11, 12)."""
+from btac_ros.puddle import ALGORITHMS, kernels, traces
+from btac_ros.puddle.env import MAX_EPISODE_STEPS
 _ALGORITHM_KEY = {name: i for i, name in enumerate(ALGORITHMS)}
-_EMPTY = np.empty(0)
 
 
 @dataclass(frozen=True)
-class Settings:
-    """Learner parameters (the paper's sec. 4 values) and the episode cap."""
+class SweepSettings(PuddleSettings):
+    """The learners' values (``PuddleSettings``, sec. 4) and the kernels' episode cap and pruning.
 
-    gamma: float = 1.0
-    alpha_v: float = 0.1
-    alpha_pi: float = 0.01
-    lambda_v: float = 0.9
-    lambda_pi: float = 0.9
-    q_alpha: float = 0.5
-    q_epsilon: float = 0.1
-    sarsa_alpha: float = 0.1
-    sarsa_epsilon: float = 0.1
-    sarsa_lambda: float = 0.9
-    max_steps: int = MAX_EPISODE_STEPS
-    prune: float = kernels.DEFAULT_PRUNE
+    The deferred traces need 0 < gamma * lambda <= 1 (they divide by c = gamma * lambda).
+    """
+
+    max_steps: int = setting(MAX_EPISODE_STEPS, 'episode step cap (truncation); the paper '
+                                                'runs every trial to the goal')
+    prune: float = setting(traces.DEFAULT_PRUNE, 'drop decayed traces below this at a fold '
+                                                 '(0 keeps all)')
 
     def __post_init__(self):
         for name in ('gamma', 'lambda_v', 'lambda_pi', 'sarsa_lambda'):
@@ -62,11 +54,13 @@ class Settings:
             raise ValueError(f'max_steps must be a positive integer, got {self.max_steps!r}')
 
 
-_TILES = TileCoder()
-_GRIDS = np.array(_TILES.grids, dtype=np.int64)
-_OFFSETS = np.array(_TILES.offsets, dtype=np.int64)
-_VALUES = np.array(_TILES.values, dtype=np.float64)
-N_FEATURES = _TILES.n_features
+PAPER_SWEEP = SweepSettings()
+"""``PAPER_PUDDLE``'s values with the default step cap and pruning."""
+
+
+_CODER = TileCoder()
+_TILES = kernels.tiles_of(_CODER)
+N_FEATURES = _CODER.n_features
 
 
 def check_algorithm(name):
@@ -82,41 +76,45 @@ def run_seed_sequence(seed, algorithm, m, run):
                                                         int(run)))
 
 
-def run_one(algorithm, m, run, n_trials, seed, settings=Settings()):
+def actor_critic_rates(settings):
+    """Return the kernels' ``ActorCriticRates`` of ``settings``."""
+    return kernels.ActorCriticRates(settings.gamma, settings.alpha_v, settings.alpha_pi,
+                                    settings.lambda_v, settings.lambda_pi)
+
+
+def run_one(algorithm, m, run, n_trials, seed, settings=PAPER_SWEEP):
     """Run one learning run; return (costs float64[n_trials], env steps, parameters dict)."""
     check_algorithm(algorithm)
     ss = run_seed_sequence(seed, algorithm, m, run)
-    kernel_seed = np.uint64(ss.generate_state(1, np.uint64)[0])
+    draws = kernels.new_draws(np.uint64(ss.generate_state(1, np.uint64)[0]))
     costs = np.zeros(n_trials)
     s = settings
-    if algorithm in ('btac', 'btac-random', 'flat'):
-        tree = algorithm != 'flat'
+    if algorithm in ('btac', 'btac-random'):
         if algorithm == 'btac-random':
             children = random_tree(m, np.random.default_rng(ss.spawn(1)[0])).children
-        elif tree:
-            children = ordered_tree(m).children
         else:
-            children = np.zeros((1, 2), dtype=np.int64)
-        rows = m - 1 if tree else m
+            children = ordered_tree(m).children
         w = np.zeros(N_FEATURES)
-        theta = np.zeros(rows * N_FEATURES)
-        steps = kernels.run_actor_critic(
-            tree, m, np.ascontiguousarray(children, dtype=np.int64), kernel_seed, n_trials,
-            s.gamma, s.alpha_v, s.alpha_pi, s.lambda_v, s.lambda_pi, s.max_steps, s.prune,
-            _GRIDS, _OFFSETS, _VALUES, w, theta, costs, _EMPTY, _EMPTY, _EMPTY)
-        theta = theta.reshape(rows, N_FEATURES) if tree else theta.reshape(N_FEATURES, m).T
-        params = {'w': w, 'theta': theta}
+        theta = np.zeros((m - 1) * N_FEATURES)
+        steps = kernels.run_btac(np.ascontiguousarray(children, dtype=np.int64),
+                                 actor_critic_rates(s), s.max_steps, s.prune, _TILES, draws,
+                                 w, theta, costs)
+        params = {'w': w, 'theta': theta.reshape(m - 1, N_FEATURES)}
+    elif algorithm == 'flat':
+        w = np.zeros(N_FEATURES)
+        theta = np.zeros(m * N_FEATURES)
+        steps = kernels.run_flat_ac(m, actor_critic_rates(s), s.max_steps, s.prune, _TILES,
+                                    draws, w, theta, costs)
+        params = {'w': w, 'theta': theta.reshape(N_FEATURES, m).T}
     elif algorithm == 'q':
         w = np.zeros(m * N_FEATURES)
-        steps = kernels.run_q_learning(
-            m, kernel_seed, n_trials, s.gamma, s.q_alpha, s.q_epsilon, s.max_steps,
-            _GRIDS, _OFFSETS, _VALUES, w, costs, _EMPTY, _EMPTY, _EMPTY)
+        steps = kernels.run_q_learning(m, s.gamma, s.q_alpha, s.q_epsilon, s.max_steps, _TILES,
+                                       draws, w, costs)
         params = {'w': w.reshape(N_FEATURES, m).T}
     else:
         w = np.zeros(m * N_FEATURES)
-        steps = kernels.run_sarsa(
-            m, kernel_seed, n_trials, s.gamma, s.sarsa_alpha, s.sarsa_epsilon, s.sarsa_lambda,
-            s.max_steps, s.prune, _GRIDS, _OFFSETS, _VALUES, w, costs, _EMPTY, _EMPTY, _EMPTY)
+        steps = kernels.run_sarsa(m, s.gamma, s.sarsa_alpha, s.sarsa_epsilon, s.sarsa_lambda,
+                                  s.max_steps, s.prune, _TILES, draws, w, costs)
         params = {'w': w.reshape(N_FEATURES, m).T}
     return costs, int(steps), params
 
@@ -143,7 +141,7 @@ class SweepResult:
         return sum(self.steps.values())
 
 
-def run_sweep(algorithms, actions, n_runs, n_trials, seed, jobs=1, settings=Settings(),
+def run_sweep(algorithms, actions, n_runs, n_trials, seed, jobs=1, settings=PAPER_SWEEP,
               chunk=5, progress=None):
     """Run every (algorithm, m, run); return a ``SweepResult``.
 

@@ -1,17 +1,16 @@
-"""numba's on-disk cache is keyed on a module's dependencies too (``fast.jit_cache``)."""
+"""numba's on-disk cache is keyed on a module's dependencies too (``puddle.jit_cache``)."""
 import importlib
 import sys
 
-from btac_ros.core import puddle_dp
-from btac_ros.core.envs import puddle_world
-from btac_ros.core.fast import jit_cache, kernels
+from btac_ros.core import tree_policy
+from btac_ros.puddle import dp, env, jit_cache, kernels, traces
 
 USER_MODULE = """
 import dep_mod
 from dep_mod import VALUE
 from numba import njit
 
-from btac_ros.core.fast.jit_cache import key_cache_on_sources
+from btac_ros.puddle.jit_cache import key_cache_on_sources
 
 
 @njit(cache=True)
@@ -49,12 +48,13 @@ def test_editing_a_dependency_recompiles(tmp_path, monkeypatch):
         sys.modules.pop('dep_mod', None)
 
 
-def test_kernels_and_dp_are_stamped_with_their_dependencies():
-    assert kernels.SOURCE_STAMP == jit_cache.source_stamp(kernels.__file__,
-                                                         puddle_world.__file__)
-    assert puddle_dp.SOURCE_STAMP == jit_cache.source_stamp(
-        puddle_dp.__file__, kernels.__file__, puddle_world.__file__)
-    for module in (kernels, puddle_dp):
+def test_kernels_traces_and_dp_are_stamped_with_their_dependencies():
+    assert traces.SOURCE_STAMP == jit_cache.source_stamp(traces.__file__)
+    assert kernels.SOURCE_STAMP == jit_cache.source_stamp(
+        kernels.__file__, env.__file__, traces.__file__, tree_policy.__file__)
+    assert dp.SOURCE_STAMP == jit_cache.source_stamp(dp.__file__, kernels.__file__,
+                                                     env.__file__)
+    for module in (traces, kernels, dp):
         dispatchers = jit_cache.cached_dispatchers(vars(module))
         assert len(dispatchers) > 5
         for d in dispatchers:

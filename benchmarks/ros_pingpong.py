@@ -1,0 +1,109 @@
+"""A minimal rclpy lockstep ping-pong: the graph's messages and QoS, no physics, no learning.
+
+Role ``sim`` publishes a JointState (the robot's joint names, stamped), an Int32 and a
+/clock (reliable, depth 10, as the simulator node) and waits for the answer; role
+``learner`` subscribes to both sensors (sensor-data QoS) and to /clock (as use_sim_time
+does), and answers each pair with a Float64MultiArray of N values tagged
+``lockstep:<ns>`` (reliable). Both spin an EventsExecutor, as the nodes do. The sim role
+prints the round trips per second after ``--rounds`` (first 100 excluded).
+
+    python benchmarks/ros_pingpong.py --role learner &
+    python benchmarks/ros_pingpong.py --role sim --rounds 3000
+"""
+import argparse
+import array
+import sys
+import time
+
+import rclpy
+from rclpy.experimental import EventsExecutor
+from rclpy.qos import HistoryPolicy, QoSProfile, qos_profile_sensor_data, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, Int32, MultiArrayDimension
+
+RELIABLE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                      reliability=ReliabilityPolicy.RELIABLE)
+WARMUP = 100
+
+
+def sim(node, executor, args):
+    js, enc, clock = JointState(), Int32(), Clock()
+    js.name = [f'joint{j + 1}' for j in range(args.joints)]
+    pubs = [node.create_publisher(t, n, RELIABLE) for t, n in
+            ((JointState, 'joint_states'), (Int32, 'wheel_encoder'), (Clock, '/clock'))]
+    state = {'n': 0, 't0': None}
+
+    def publish():
+        ns = state['n'] * 200_000_000
+        sec, nanosec = divmod(ns, 1_000_000_000)
+        js.header.stamp.sec, js.header.stamp.nanosec = sec, nanosec
+        js.position = array.array('d', [0.1] * args.joints)
+        enc.data = state['n']
+        clock.clock.sec, clock.clock.nanosec = sec, nanosec
+        for pub, msg in zip(pubs, (js, enc, clock)):
+            pub.publish(msg)
+
+    def on_command(msg):
+        state['n'] += 1
+        if state['n'] == WARMUP:
+            state['t0'] = time.monotonic()
+        if state['n'] >= args.rounds + WARMUP:
+            rate = args.rounds / (time.monotonic() - state['t0'])
+            print(f'{rate:.1f} round trips/s ({1e3 / rate:.3f} ms each)', flush=True)
+            raise SystemExit(0)
+        publish()
+    node.create_subscription(Float64MultiArray, 'forward_position_controller/commands',
+                             on_command, RELIABLE)
+    while pubs[0].get_subscription_count() == 0 or pubs[1].get_subscription_count() == 0:
+        executor.spin_once(timeout_sec=0.05)
+    time.sleep(0.5)
+    publish()
+    executor.spin()
+
+
+def learner(node, executor, args):
+    cmd = Float64MultiArray()
+    cmd.layout.dim = [MultiArrayDimension(label='', size=args.joints, stride=args.joints)]
+    pub = node.create_publisher(Float64MultiArray, 'forward_position_controller/commands',
+                                RELIABLE)
+    state = {'stamp': None}
+
+    def on_js(msg):
+        state['stamp'] = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+    def on_enc(msg):
+        if state['stamp'] is None:
+            return
+        cmd.layout.dim[0].label = f'lockstep:{state["stamp"]}'
+        cmd.data = array.array('d', [0.0] * args.joints)
+        pub.publish(cmd)
+        state['stamp'] = None
+    node.create_subscription(JointState, 'joint_states', on_js, qos_profile_sensor_data)
+    node.create_subscription(Int32, 'wheel_encoder', on_enc, qos_profile_sensor_data)
+    node.create_subscription(Clock, '/clock', lambda msg: None,
+                             QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
+    executor.spin()
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--role', choices=('sim', 'learner'), required=True)
+    parser.add_argument('--rounds', type=int, default=3000)
+    parser.add_argument('--joints', type=int, default=2)
+    args = parser.parse_args(argv)
+    rclpy.init(args=[])
+    node = rclpy.create_node(f'pingpong_{args.role}')
+    executor = EventsExecutor()
+    executor.add_node(node)
+    try:
+        (sim if args.role == 'sim' else learner)(node, executor, args)
+    except (KeyboardInterrupt, SystemExit):
+        pass
+    finally:
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

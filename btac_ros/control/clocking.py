@@ -1,0 +1,144 @@
+"""One learning step per control period, on any clock: the period index and sample-and-hold.
+
+The learner's clock is ROS time in integer nanoseconds: the wall clock, or the simulated time
+of ``/clock`` (``use_sim_time``). Control period k covers [k P, (k + 1) P), aligned to
+multiples of P, so a driver and the learner agree on the periods without talking.
+
+* :class:`PeriodClock` says when a period is due: at the first event (a wall-clock tick, a
+  ``/clock`` message, a sensor message) whose time lies in a period not stepped yet. A period
+  is marked done only when a step (or a hold) really happened, so a simulator that stops its
+  clock at the boundary until a command arrives is answered as soon as the data is there; no
+  period is ever stepped twice, and a late event steps the current period, never a past one.
+* :class:`SimClock` merges the time hints (``/clock``, sensor stamps) into one sim time that
+  never goes back, except for a simulator reset.
+* :class:`SampleHold` keeps the last few joint states by stamp and the encoder readings
+  (tagged with the stamp of the joint state received before them, the order drivers publish
+  in). The observation of a step at time t is the newest joint state stamped <= t (never one
+  from the future) with the newest encoder reading tagged at or before it; its age t - stamp
+  is returned. Older than one period means a gap: the step starts a fresh transition.
+"""
+import collections
+
+NS = 1_000_000_000
+
+
+def seconds_to_ns(seconds):
+    """Return ``seconds`` as integer nanoseconds."""
+    return int(round(seconds * NS))
+
+
+class PeriodClock:
+    """Which control period is due at ROS time ``t`` (ns); each one is stepped at most once."""
+
+    def __init__(self, period_s):
+        if not period_s > 0:
+            raise ValueError(f'period must be > 0, got {period_s!r}')
+        self.period_ns = seconds_to_ns(period_s)
+        self.last = None  # index of the last period done
+        self.done_periods = 0
+        self.missed = 0  # periods that passed with no step (time jumped over them, a stall)
+        self.restarts = 0  # time went back (a simulator reset)
+
+    def index(self, t_ns):
+        """Return the period index k = floor(t / P)."""
+        return t_ns // self.period_ns
+
+    def due(self, t_ns):
+        """Return the index of the period of ``t_ns`` if it has not been done, else None.
+
+        Time going back to an earlier period (a simulator reset) starts the count afresh.
+        """
+        k = t_ns // self.period_ns
+        if self.last is None or k > self.last:
+            return k
+        if k < self.last:
+            self.restarts += 1
+            self.last = None
+            return k
+        return None
+
+    def done(self, k):
+        """Mark period ``k`` as done (stepped or held)."""
+        if self.last is not None and k > self.last + 1:
+            self.missed += k - self.last - 1
+        self.last = k
+        self.done_periods += 1
+
+
+class SimClock:
+    """Sim time from several hints (``/clock`` messages, sensor stamps), never going back.
+
+    The hints come through different topics, so an older one may arrive after a newer one:
+    the time is their maximum. A hint more than ``reset_ns`` behind is a reset of the
+    simulator (time starts again from it).
+    """
+
+    def __init__(self, reset_ns):
+        self.reset_ns = reset_ns
+        self.now = None
+        self.resets = 0
+
+    def hint(self, t_ns):
+        """Take a hint ``t_ns``; return the current sim time (ns)."""
+        if self.now is None or t_ns > self.now:
+            self.now = t_ns
+        elif t_ns < self.now - self.reset_ns:
+            self.now = t_ns
+            self.resets += 1
+        return self.now
+
+
+class SampleHold:
+    """The latest sensor data by stamp; :meth:`sample` picks the observation of a step."""
+
+    NEW, DUPLICATE, BACKWARDS = 'new', 'duplicate', 'backwards'
+
+    def __init__(self, depth=32):
+        self._joints = collections.deque(maxlen=depth)  # (stamp, angles), stamps ascending
+        self._counts = collections.deque(maxlen=depth)  # (tag stamp or None, count)
+
+    def joint_state(self, stamp, angles):
+        """Record a joint state stamped ``stamp`` (ns); return NEW, DUPLICATE or BACKWARDS.
+
+        An older stamp than the newest kept means time went back (a reset): the kept data is
+        dropped and this message starts anew.
+        """
+        kind = self.NEW
+        if self._joints:
+            newest = self._joints[-1][0]
+            if stamp == newest:
+                return self.DUPLICATE
+            if stamp < newest:
+                self._joints.clear()
+                self._counts.clear()
+                kind = self.BACKWARDS
+        self._joints.append((stamp, angles))
+        return kind
+
+    def encoder(self, count):
+        """Record an encoder reading, tagged with the newest joint state's stamp."""
+        tag = self._joints[-1][0] if self._joints else None
+        self._counts.append((tag, count))
+
+    @property
+    def newest_stamp(self):
+        """Return the newest joint state's stamp (ns), or None."""
+        return self._joints[-1][0] if self._joints else None
+
+    def sample(self, t_ns):
+        """Return (stamp, angles, count, age_ns) of the observation at time ``t_ns``, or None.
+
+        None when no joint state is stamped <= ``t_ns`` or no encoder reading goes with it.
+        """
+        joint = None
+        for item in reversed(self._joints):
+            if item[0] <= t_ns:
+                joint = item
+                break
+        if joint is None:
+            return None
+        stamp = joint[0]
+        for tag, count in reversed(self._counts):
+            if tag is None or tag <= stamp:
+                return stamp, joint[1], count, t_ns - stamp
+        return None

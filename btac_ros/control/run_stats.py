@@ -1,0 +1,78 @@
+"""Run statistics of the learner: latency, command-to-command interval, rate, CPU, ages.
+
+All times are wall-clock (``time.monotonic``) seconds except the process CPU time; the
+summary gives milliseconds. The command-to-command interval is taken between consecutive
+step commands (holds excluded): in real time it is the period plus the jitter.
+"""
+import array
+import time
+
+import numpy as np
+
+
+def percentiles_ms(values_s):
+    """Return {'p50', 'p99', 'max', 'n'} of ``values_s`` (s) in ms (None when empty)."""
+    a = np.frombuffer(values_s, dtype=np.float64) if isinstance(values_s, array.array) \
+        else np.asarray(values_s, dtype=np.float64)
+    if a.size == 0:
+        return {'p50': None, 'p99': None, 'max': None, 'n': 0}
+    ms = a * 1e3
+    p50, p99 = np.percentile(ms, (50, 99))
+    return {'p50': float(p50), 'p99': float(p99), 'max': float(ms.max()), 'n': int(a.size)}
+
+
+class RunStats:
+    """Per-step figures of one run and the command range per joint (N joints)."""
+
+    def __init__(self, n_joints, clock=time.monotonic, cpu=time.process_time):
+        self._clock, self._cpu = clock, cpu
+        self.started = clock()
+        self.latency = array.array('d')  # trigger to command publish, s
+        self.interval = array.array('d')  # command to command, s
+        self.age = array.array('d')  # step time - observation stamp, s (realtime)
+        self.cmd_min = np.full(n_joints, np.inf)
+        self.cmd_max = np.full(n_joints, -np.inf)
+        self.last_command_at = None
+        self.first_step = self.last_step = None  # (wall s, cpu s) of learning steps
+        self.learning_steps = 0
+
+    def command(self, t0, now, command):
+        """Record a step command published at ``now`` for a trigger at ``t0``."""
+        self.latency.append(now - t0)
+        if self.last_command_at is not None:
+            self.interval.append(now - self.last_command_at)
+        self.last_command_at = now
+        np.minimum(self.cmd_min, command, out=self.cmd_min)
+        np.maximum(self.cmd_max, command, out=self.cmd_max)
+
+    def observation_age(self, age_s):
+        """Record the age of the observation a step used."""
+        self.age.append(age_s)
+
+    def learning_step(self, now):
+        """Record a learning step (one with a TD update) at ``now``."""
+        mark = (now, self._cpu())
+        if self.first_step is None:
+            self.first_step = mark
+        self.last_step = mark
+        self.learning_steps += 1
+
+    def interval_ms(self):
+        """Return the command-to-command interval percentiles (ms)."""
+        return percentiles_ms(self.interval)
+
+    def summary(self):
+        """Return the figures as a plain dict (times in s, percentiles in ms)."""
+        span = cpu = 0.0
+        if self.first_step is not None:
+            span = self.last_step[0] - self.first_step[0]
+            cpu = self.last_step[1] - self.first_step[1]
+        lat = percentiles_ms(self.latency)
+        if lat['n']:
+            lat['p90'] = float(np.percentile(np.frombuffer(self.latency) * 1e3, 90))
+        return {'wall_s': self._clock() - self.started, 'stepping_s': span,
+                'cpu_stepping_s': cpu,
+                'steps_per_s': (self.learning_steps - 1) / span if span > 0 else None,
+                'latency_ms': lat, 'interval_ms': self.interval_ms(),
+                'observation_age_ms': percentiles_ms(self.age),
+                'command_min': self.cmd_min.tolist(), 'command_max': self.cmd_max.tolist()}

@@ -1,0 +1,229 @@
+"""Two hosts on one machine: two network namespaces joined by a veth pair.
+
+``btac graph --hosts 2`` and the two-host tests run the simulator on host ``robot`` and
+the learner (and the recorder) on host ``learner``. :class:`TwoHosts` makes, per harness
+process, two namespaces ``btac<pid><tag>r`` and ``btac<pid><tag>l``, each with ``lo`` up and
+one end of a veth pair; the ends get the private addresses 10.213.0.1/24 (robot) and
+10.213.0.2/24 (learner), which exist only inside these namespaces, and a 224.0.0.0/4 route,
+so DDS's multicast discovery crosses the veth. Nothing else is reachable from inside:
+no other interface, no default route. Inside, ``ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET``
+(ROS 2's default), so the two hosts find each other as two machines on one network do.
+
+Faults (``tc netem`` on both veth ends, where the kernel has it): packet loss and delay,
+each applied in both directions; a link cut is the veth taken down for a while.
+
+Teardown on every path: the namespaces (and with them the veth pair) are deleted by
+``__exit__`` (exceptions and Ctrl-C), at interpreter exit (``atexit``), on SIGTERM/SIGHUP
+(turned into ``SystemExit``), and namespaces left by a harness that was killed -9 are
+deleted by the next one (their pid is gone). Needs root, ``ip`` (iproute2) and, for loss
+and delay, ``tc`` with the kernel's netem qdisc; :func:`unavailable` and
+:func:`netem_unavailable` give the reason when not.
+"""
+import atexit
+import json
+import os
+import re
+import shutil
+import signal
+import subprocess
+import threading
+import time
+
+PREFIX = 'btac'
+ADDRESSES = {'robot': '10.213.0.1', 'learner': '10.213.0.2'}
+NETMASK = 24
+MULTICAST = '224.0.0.0/4'
+_NAME = re.compile(rf'^{PREFIX}(\d+)[a-z]*[rl]$')
+
+
+def _ip(*args, check=True):
+    return subprocess.run(['ip', *args], check=check, capture_output=True, text=True)
+
+
+def unavailable():
+    """Return why network namespaces cannot be made here, or None when they can."""
+    if os.geteuid() != 0:
+        return 'network namespaces need root'
+    if shutil.which('ip') is None:
+        return 'no `ip` command (iproute2)'
+    res = _ip('netns', 'list', check=False)
+    if res.returncode != 0:
+        return f'`ip netns` does not work: {res.stderr.strip()}'
+    return None
+
+
+def netem_unavailable():
+    """Return why ``tc netem`` cannot be used here, or None when it can."""
+    reason = unavailable()
+    if reason:
+        return reason
+    if shutil.which('tc') is None:
+        return 'no `tc` command (iproute2)'
+    probe = f'{PREFIX}{os.getpid()}probe'
+    try:
+        _ip('netns', 'add', probe)
+        res = subprocess.run(['ip', 'netns', 'exec', probe, 'tc', 'qdisc', 'add', 'dev', 'lo',
+                              'root', 'netem', 'delay', '1ms'], capture_output=True, text=True)
+        if res.returncode != 0:
+            return f'tc netem does not work in this kernel: {res.stderr.strip()}'
+        return None
+    finally:
+        _ip('netns', 'del', probe, check=False)
+
+
+def _pid_alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def remove_stale():
+    """Delete the namespaces of harness processes that no longer exist; return their names."""
+    res = _ip('netns', 'list', check=False)
+    gone = []
+    for line in res.stdout.splitlines():
+        name = line.split()[0] if line.split() else ''
+        m = _NAME.match(name)
+        if m and not _pid_alive(int(m.group(1))):
+            _ip('netns', 'del', name, check=False)
+            gone.append(name)
+    return gone
+
+
+def our_namespaces():
+    """Return the names of this process's namespaces that exist now."""
+    res = _ip('netns', 'list', check=False)
+    names = [line.split()[0] for line in res.stdout.splitlines() if line.split()]
+    return [n for n in names if (m := _NAME.match(n)) and int(m.group(1)) == os.getpid()]
+
+
+class TwoHosts:
+    """Hosts ``robot`` and ``learner`` in two namespaces joined by a veth pair (a context)."""
+
+    ROLES = ('robot', 'learner')
+    _count = 0
+
+    def __init__(self):
+        reason = unavailable()
+        if reason:
+            raise RuntimeError(f'two hosts: {reason}')
+        TwoHosts._count += 1
+        tag = ''.join(chr(ord('a') + int(d)) for d in str(TwoHosts._count))
+        base = f'{PREFIX}{os.getpid()}{tag}'
+        self.ns = {'robot': f'{base}r', 'learner': f'{base}l'}
+        self.dev = dict(self.ns)  # the veth end in each namespace has the namespace's name
+        self._up = False
+        self._old_handlers = {}
+        self._lock = threading.Lock()
+
+    # -- set-up and teardown -------------------------------------------------------------
+    def __enter__(self):
+        remove_stale()
+        atexit.register(self.teardown)
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGTERM, signal.SIGHUP):
+                self._old_handlers[sig] = signal.signal(sig, self._on_signal)
+        try:
+            self._setup()
+        except BaseException:
+            self.__exit__(None, None, None)
+            raise
+        return self
+
+    def __exit__(self, *exc):
+        self.teardown()
+        for sig, handler in self._old_handlers.items():
+            signal.signal(sig, handler)
+        self._old_handlers.clear()
+        atexit.unregister(self.teardown)
+        return False
+
+    @staticmethod
+    def _on_signal(signum, frame):
+        raise SystemExit(128 + signum)
+
+    def _setup(self):
+        robot, learner = self.ns['robot'], self.ns['learner']
+        self._up = True
+        _ip('netns', 'add', robot)
+        _ip('netns', 'add', learner)
+        _ip('link', 'add', self.dev['robot'], 'netns', robot, 'type', 'veth',
+            'peer', 'name', self.dev['learner'], 'netns', learner)
+        for role in self.ROLES:
+            ns, dev = self.ns[role], self.dev[role]
+            _ip('-n', ns, 'link', 'set', 'lo', 'up')
+            _ip('-n', ns, 'addr', 'add', f'{ADDRESSES[role]}/{NETMASK}', 'dev', dev)
+        self.link(True)
+
+    def teardown(self):
+        """Delete both namespaces (and so the veth pair); safe to call again."""
+        with self._lock:
+            if not self._up:
+                return
+            for ns in self.ns.values():
+                _ip('netns', 'del', ns, check=False)
+            self._up = False
+
+    # -- running processes ---------------------------------------------------------------
+    def argv(self, argv, role):
+        """Return ``argv`` run inside host ``role``'s namespace."""
+        return ['ip', 'netns', 'exec', self.ns[role], *argv]
+
+    @staticmethod
+    def env(env):
+        """Return ``env`` for processes inside the namespaces: discovery over the subnet."""
+        return {**env, 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET'}
+
+    def packets(self, role):
+        """Return (rx, tx) packets counted on host ``role``'s veth end."""
+        res = _ip('-n', self.ns[role], '-j', '-s', 'link', 'show', 'dev', self.dev[role])
+        stats = json.loads(res.stdout)[0]['stats64']
+        return stats['rx']['packets'], stats['tx']['packets']
+
+    # -- faults --------------------------------------------------------------------------
+    def link(self, up):
+        """Bring the veth pair up (with the multicast route) or take it down (a cut)."""
+        for role in self.ROLES:
+            ns, dev = self.ns[role], self.dev[role]
+            _ip('-n', ns, 'link', 'set', 'dev', dev, 'up' if up else 'down')
+        if up:
+            # Taking a link down deletes its routes: add the multicast route again.
+            for role in self.ROLES:
+                _ip('-n', self.ns[role], 'route', 'replace', MULTICAST, 'dev', self.dev[role])
+
+    def cut(self, seconds):
+        """Take the link down for ``seconds``, then bring it back (blocks meanwhile)."""
+        self.link(False)
+        try:
+            time.sleep(seconds)
+        finally:
+            self.link(True)
+
+    def cut_later(self, seconds):
+        """Start :meth:`cut` in a thread; return the thread."""
+        thread = threading.Thread(target=self.cut, args=(seconds,), daemon=True)
+        thread.start()
+        return thread
+
+    def netem(self, *spec):
+        """Apply ``tc netem`` ``spec`` (e.g. 'loss', '5%' or 'delay', '20ms') on both ends."""
+        for role in self.ROLES:
+            subprocess.run(['ip', 'netns', 'exec', self.ns[role], 'tc', 'qdisc', 'replace',
+                            'dev', self.dev[role], 'root', 'netem', *spec],
+                           check=True, capture_output=True, text=True)
+
+    def clear_netem(self):
+        """Remove the netem qdiscs."""
+        for role in self.ROLES:
+            subprocess.run(['ip', 'netns', 'exec', self.ns[role], 'tc', 'qdisc', 'del', 'dev',
+                            self.dev[role], 'root'], capture_output=True, text=True)
+
+
+def network(hosts):
+    """Return the context of ``hosts`` hosts: None (one host) or a :class:`TwoHosts`."""
+    import contextlib
+    return contextlib.nullcontext() if hosts == 1 else TwoHosts()

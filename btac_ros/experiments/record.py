@@ -1,0 +1,141 @@
+"""``btac record``: record topics as a rosbag2 bag (format 9, MCAP) without ``ros2 bag``.
+
+``btac record --out DIR [TOPIC ...]`` starts the recorder node
+(:mod:`btac_ros.ros.recorder_node`) as a child process in the environment as it is (so
+it sees the graph that ``ROS_DOMAIN_ID`` and ``ROS_AUTOMATIC_DISCOVERY_RANGE`` give) and
+stops it with SIGINT on Ctrl-C, SIGTERM or after ``--duration`` s: the bag is then closed
+(summary and ``metadata.yaml``). Default topics: the robot contract's, ``/clock``,
+``/diagnostics``, ``/learner/reward`` and ``/learner/distance``.
+``btac record --recover DIR`` restores a bag whose recorder was killed (kill -9, power
+loss): every chunk written before the kill is kept.
+"""
+import pathlib
+import signal
+import subprocess
+import sys
+import time
+
+from btac_ros.experiments.args import positive_float
+
+READY = 'recording to'  # the recorder's log line once its default subscriptions exist
+MATCHED = 'matched'  # the recorder's log line '<MATCHED> <topic>: ...' (first publisher)
+LEARNER_TOPICS = ('/forward_position_controller/commands', '/learner/reward',
+                  '/learner/distance')
+
+
+def add_arguments(parser):
+    parser.add_argument('topics', nargs='*', metavar='TOPIC',
+                        help='topics to record (default: contract topics, /clock, '
+                             '/diagnostics, /learner/reward, /learner/distance)')
+    parser.add_argument('--out', help='bag folder to create (must not exist)')
+    parser.add_argument('--duration', type=positive_float, default=None,
+                        help='stop after this many s (default: until Ctrl-C or SIGTERM)')
+    parser.add_argument('--recover', metavar='BAG',
+                        help='restore the bag of a killed recorder, then exit')
+
+
+def _error(msg):
+    sys.stderr.write(f'btac record: error: {msg}\n')
+    return 2
+
+
+def recorder_argv(out, topics=()):
+    """Return the argv of the recorder node writing the bag ``out``."""
+    argv = [sys.executable, '-m', 'btac_ros.ros.recorder_node', '--ros-args',
+            '-p', f'out:={out}']
+    if topics:
+        argv += ['-p', 'topics:=[' + ', '.join(f"'{t}'" for t in topics) + ']']
+    return argv
+
+
+def wait_ready(proc, log_path, timeout=30.0, topics=()):
+    """Wait until the recorder's log shows its subscriptions (and ``topics`` matched).
+
+    RuntimeError if the recorder exits or ``timeout`` s pass first.
+    """
+    deadline = time.monotonic() + timeout
+    path = pathlib.Path(log_path)
+    wanted = [READY, *(f'{MATCHED} {t}:' for t in topics)]
+    while True:
+        text = path.read_text() if path.exists() else ''
+        if all(w in text for w in wanted):
+            return
+        if proc.poll() is not None:
+            raise RuntimeError(f'the recorder exited with code {proc.returncode} '
+                               f'(see {path})')
+        if time.monotonic() > deadline:
+            raise RuntimeError(f'the recorder did not start within {timeout:.0f} s '
+                               f'(see {path})')
+        time.sleep(0.05)
+
+
+def start_recorder(bag, env, log_path, launch=lambda argv, host: argv, topics=()):
+    """Start the recorder of ``bag`` (removed first if it exists) on the learner's host.
+
+    Returns once its subscriptions exist; the caller stops it (``graph.stop``).
+    """
+    import shutil
+    from btac_ros.experiments.graph import start, stop
+    shutil.rmtree(bag, ignore_errors=True)
+    proc = start(launch(recorder_argv(bag, topics), 'learner'), env, log_path)
+    try:
+        wait_ready(proc, log_path)
+    except BaseException:
+        stop(proc)
+        raise
+    return proc
+
+
+def bag_line(bag, steps):
+    """Return the summary line of a recorded run's bag: size and bytes per step."""
+    from btac_ros.control.bag import mcap_bytes
+    size = mcap_bytes(bag)
+    return f'  bag: {bag} ({size} bytes, {size / max(steps, 1):.0f} bytes/step)'
+
+
+def describe(bag):
+    """Return a one-line-per-topic description of a closed bag from its metadata.yaml."""
+    import yaml
+    info = yaml.safe_load((pathlib.Path(bag) / 'metadata.yaml').read_text())
+    info = info['rosbag2_bagfile_information']
+    lines = [f'bag {bag}: {info["message_count"]} messages, '
+             f'{info["duration"]["nanoseconds"] / 1e9:.1f} s, '
+             f'format {info["version"]}, {info["storage_identifier"]}']
+    for t in info['topics_with_message_count']:
+        meta = t['topic_metadata']
+        lines.append(f'  {meta["name"]}  {meta["type"]}  {t["message_count"]}')
+    return '\n'.join(lines)
+
+
+def run(args):
+    from btac_ros.control import bag
+    if args.recover:
+        try:
+            counts = bag.recover(args.recover)
+        except (OSError, ValueError) as exc:
+            return _error(str(exc))
+        print(f'recovered {sum(counts.values())} messages')
+        print(describe(args.recover))
+        return 0
+    if not args.out:
+        return _error('--out DIR is required (or --recover BAG)')
+    if pathlib.Path(args.out).exists():
+        return _error(f'--out {args.out} exists already')
+    from btac_ros.experiments.graph import stop
+    proc = subprocess.Popen(recorder_argv(args.out, args.topics), stdin=subprocess.DEVNULL,
+                            start_new_session=True)
+
+    def on_term(signum, frame):
+        raise KeyboardInterrupt
+    old = signal.signal(signal.SIGTERM, on_term)
+    try:
+        proc.wait(timeout=args.duration)
+    except (KeyboardInterrupt, subprocess.TimeoutExpired):
+        pass
+    finally:
+        signal.signal(signal.SIGTERM, old)
+        code = stop(proc)
+    if code != 0:
+        return _error(f'the recorder exited with code {code}')
+    print(describe(args.out))
+    return 0

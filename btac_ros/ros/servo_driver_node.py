@@ -1,0 +1,141 @@
+"""servo_driver node: hobby servos on a PCA9685 board and a measuring wheel, as a driver.
+
+Speaks the driver contract (docs/driver_contract.md) for any number of joints (up to the
+board's 16 channels). Subscribes ``forward_position_controller/commands``
+(std_msgs/Float64MultiArray, rad, in ``joints`` order; reliable, volatile). Publishes at
+``publish_rate``: ``joint_states`` (sensor_msgs/JointState, the commanded angles, since a
+hobby servo reports none, sec. 5), ``wheel_encoder`` (std_msgs/Int32, cumulative, wrapped
+as a 32-bit counter), both with the sensor-data QoS; and ``/diagnostics`` once a second.
+The logic is ROS-free, in :mod:`btac_ros.drivers`.
+"""
+import array
+import sys
+import time
+
+from btac_ros.control.encoder import wrap_count
+from btac_ros.core.settings import param_table
+from btac_ros.drivers import encoders
+from btac_ros.drivers.config import ServoDriverConfig
+from btac_ros.drivers.hardware import open_board, open_bus, open_encoder
+from btac_ros.drivers.pca9685 import actual_frequency
+from btac_ros.drivers.servos import Servos
+
+NAME = 'servo_driver'
+PARAMS = param_table(ServoDriverConfig)
+THROTTLE = 5.0
+ENCODER_BITS = 32    # the Int32 of wheel_encoder
+
+
+class ServoDriverNode:
+    """The driver: a thin ROS shell around :class:`btac_ros.drivers.servos.Servos`."""
+
+    def __init__(self, node, cfg):
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rclpy.clock import Clock, ClockType
+        from sensor_msgs.msg import JointState
+        from std_msgs.msg import Float64MultiArray, Int32
+        from btac_ros.ros.qos import RELIABLE_QOS, SENSOR_QOS
+
+        self.node = node
+        self.cfg = cfg
+        self.log = node.get_logger()
+        self.done = False
+        self.servos = self.bus = None
+        # The encoder first: a fault there leaves the servos untouched.
+        self.encoder = open_encoder(cfg)
+        try:
+            self.bus = open_bus(cfg)
+            board = open_board(cfg, self.bus)
+            self.servos = Servos(cfg, board, time.monotonic())
+        except Exception:
+            self._close_hardware()
+            raise
+        self._resets_seen = 0
+        self._counted = 0
+        self._js = JointState()
+        self._js.name = list(cfg.joints)
+        self._enc = Int32()
+        self.pub_js = node.create_publisher(JointState, 'joint_states', SENSOR_QOS)
+        self.pub_enc = node.create_publisher(Int32, 'wheel_encoder', SENSOR_QOS)
+        self.pub_diag = node.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        node.create_subscription(Float64MultiArray, 'forward_position_controller/commands',
+                                 self._on_command, RELIABLE_QOS)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        node.create_timer(1.0 / cfg.publish_rate, self._on_tick, clock=steady)
+        node.create_timer(1.0, self._publish_diagnostics, clock=steady)
+        frequency = actual_frequency(board.pre_scale)
+        self.log.info(f'{len(cfg.joints)} servos on channels {list(cfg.channels)} of the '
+                      f'{cfg.hardware} board at 0x{cfg.i2c_address:02x}, PWM {frequency:.2f} Hz '
+                      f'(PRE_SCALE {board.pre_scale}); encoder {cfg.encoder}')
+
+    def _on_command(self, msg):
+        problem = self.servos.command(msg.data, time.monotonic())
+        if problem is not None:
+            self.log.warning(f'command {problem}: {len(msg.data)} values '
+                             f'{"clamped into the range" if problem == "clamped" else "ignored"}',
+                             throttle_duration_sec=THROTTLE)
+
+    def _on_tick(self):
+        if self.servos.check_timeout(time.monotonic()):
+            what = 'servos relaxed (full off)' if self.cfg.on_timeout == 'relax' \
+                else 'holding the targets'
+            self.log.warning(f'no command for {self.cfg.command_timeout} s: {what}')
+        self.encoder.poll()
+        resets = self.encoder.counters.get(encoders.RESETS, 0)
+        if resets > self._resets_seen:
+            self._resets_seen = resets
+            self.log.warning('encoder counter reset (the count went back to 0); '
+                             'wheel_encoder stays cumulative')
+            self._publish_diagnostics()
+        self._js.header.stamp = self.node.get_clock().now().to_msg()
+        self._js.position = array.array('d', self.servos.angles)
+        self._enc.data = wrap_count(self.encoder.count, ENCODER_BITS)
+        self.pub_js.publish(self._js)
+        self.pub_enc.publish(self._enc)
+
+    def _publish_diagnostics(self):
+        from btac_ros.ros.diagnostics import diagnostic_array
+        counters = {**self.servos.counters, **self.encoder.counters}
+        grew, self._counted = sum(counters.values()) > self._counted, sum(counters.values())
+        if self.servos.relaxed:
+            level, message = 'WARN', 'servos relaxed (full off) until the next command'
+        elif self.servos.timed_out:
+            level, message = 'WARN', f'no command for {self.cfg.command_timeout} s: holding'
+        elif grew:
+            level, message = 'WARN', 'bad commands, clamps or encoder events (see counters)'
+        else:
+            level, message = 'OK', 'running'
+        values = {'hardware': self.cfg.hardware, 'encoder': self.cfg.encoder,
+                  'commands': self.servos.commands, 'wheel_count': self.encoder.count,
+                  **counters}
+        self.pub_diag.publish(diagnostic_array(
+            self.node.get_clock().now().to_msg(),
+            f'{NAME}: {self.node.get_fully_qualified_name()}', level, message, values))
+
+    def _close_hardware(self):
+        if self.servos is not None:
+            self.servos.close()
+        if self.bus is not None:
+            self.bus.close()
+        self.encoder.close()
+
+    def close(self):
+        """Shutdown: rest pose or full off, then release the bus and the encoder."""
+        self._close_hardware()
+        what = f'rest pose {list(self.cfg.rest_pose)}' if self.cfg.rest_pose else 'full off'
+        self.log.info(f'stopped after {self.servos.commands} commands: servos {what}')
+
+
+def make(node, cfg):
+    """Hobby-servo driver: PCA9685 board over I2C and a measuring wheel (btac_ros)."""
+    return ServoDriverNode(node, cfg)
+
+
+def main(argv=None):
+    from btac_ros.ros.runner import run_node
+    argv = sys.argv if argv is None else argv
+    return run_node(argv, NAME, PARAMS, ServoDriverConfig, make, NAME)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

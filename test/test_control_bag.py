@@ -1,0 +1,151 @@
+"""The bag writer without ROS: format, chunk policy, QoS, bounded queue, recovery of a cut bag."""
+import threading
+
+import pytest
+import yaml
+
+from btac_ros.control import bag
+from btac_ros.core.settings import ConfigError
+
+FLOAT64 = 'std_msgs/msg/Float64'
+INFINITE = 2**63 - 1
+
+
+def serialized(value):
+    from rosbags.typesys import get_typestore, Stores
+    store = get_typestore(Stores.ROS2_JAZZY)
+    msg = store.types[FLOAT64](data=float(value))
+    return bytes(store.serialize_cdr(msg, FLOAT64))
+
+
+def reliable_qos():
+    return bag.qos_profile(1, 10, 1, 2, INFINITE, INFINITE, 1, INFINITE, False)
+
+
+def write_bag(path, n, chunk_bytes=2048, **kw):
+    writer = bag.BagWriter(path, chunk_bytes=chunk_bytes, **kw)
+    writer.add_topic('/values', FLOAT64, [reliable_qos()])
+    for i in range(n):
+        writer.write('/values', 1_000_000_000 + i, serialized(i))
+    return writer
+
+
+def values(path):
+    return [m.data for _, m in bag.read_topics(path)['/values'][1]]
+
+
+def test_bag_is_rosbag2_v9_mcap_with_types_qos_and_counts(tmp_path):
+    write_bag(tmp_path / 'b', 300).close()
+    info = yaml.safe_load((tmp_path / 'b' / 'metadata.yaml').read_text())
+    info = info['rosbag2_bagfile_information']
+    assert info['version'] == 9 and info['storage_identifier'] == 'mcap'
+    assert info['relative_file_paths'] == ['b.mcap'] and (tmp_path / 'b' / 'b.mcap').exists()
+    (topic,) = info['topics_with_message_count']
+    assert topic['message_count'] == 300 and info['message_count'] == 300
+    meta = topic['topic_metadata']
+    assert meta['name'] == '/values' and meta['type'] == FLOAT64
+    assert meta['serialization_format'] == 'cdr'
+    assert meta['type_description_hash'].startswith('RIHS01_')
+    (qos,) = meta['offered_qos_profiles']
+    assert qos['reliability'] == 'reliable' and qos['durability'] == 'volatile'
+    assert qos['depth'] == 10 and qos['deadline'] == {'sec': 9223372036, 'nsec': 854775807}
+    assert values(tmp_path / 'b') == [float(i) for i in range(300)]
+
+
+def test_chunks_are_written_when_full_and_when_old(tmp_path):
+    now = [0.0]
+    writer = write_bag(tmp_path / 'b', 0, chunk_bytes=10_000, flush_interval=0.5,
+                       clock=lambda: now[0])
+    size0 = writer.mcap_path.stat().st_size
+    writer.write('/values', 1, serialized(1))
+    writer.flush_due()
+    assert writer.mcap_path.stat().st_size == size0  # young chunk: still in memory
+    now[0] = 0.6
+    writer.flush_due()
+    size1 = writer.mcap_path.stat().st_size
+    assert size1 > size0  # old enough: on disk
+    for i in range(200):  # > 10 kB: chunks close by size without the clock moving
+        writer.write('/values', 2 + i, serialized(i))
+    assert writer.mcap_path.stat().st_size > size1 + 8000
+    writer.close()
+
+
+@pytest.mark.parametrize('cut_at', [0.3, 0.55, 0.8, 0.999])
+def test_recover_keeps_every_complete_chunk(tmp_path, cut_at):
+    write_bag(tmp_path / 'full', 1000).close()
+    data = (tmp_path / 'full' / 'full.mcap').read_bytes()
+    cut = tmp_path / 'cut'
+    cut.mkdir()
+    (cut / 'cut.mcap').write_bytes(data[:int(len(data) * cut_at)])
+    counts = bag.recover(cut)
+    got = values(cut)
+    # A prefix of what was written, in order, ending at a chunk boundary: 2048-byte chunks
+    # of 31 messages (66 bytes each) plus the first chunk's schema and channel records.
+    assert got == [float(i) for i in range(len(got))] and counts == {'/values': len(got)}
+    assert len(got) > 0.9 * cut_at * 1000 - 40 and len(got) < cut_at * 1000
+    assert (cut / 'cut.mcap.cut').exists()
+    info = yaml.safe_load((cut / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert info['version'] == 9 and info['message_count'] == len(got)
+    qos = info['topics_with_message_count'][0]['topic_metadata']['offered_qos_profiles']
+    assert qos[0]['reliability'] == 'reliable'
+
+
+def test_recover_refuses_a_closed_bag(tmp_path):
+    write_bag(tmp_path / 'b', 10).close()
+    with pytest.raises(ValueError, match='not a cut bag'):
+        bag.recover(tmp_path / 'b')
+
+
+def test_adapted_qos_follows_ros2_bag():
+    best_effort = bag.qos_profile(1, 5, 2, 2, INFINITE, INFINITE, 1, INFINITE, False)
+    latched = bag.qos_profile(1, 1, 1, 1, INFINITE, INFINITE, 1, INFINITE, False)
+    assert bag.adapted_qos([reliable_qos()]) == (True, False)
+    assert bag.adapted_qos([reliable_qos(), best_effort]) == (False, False)
+    assert bag.adapted_qos([latched]) == (True, True)
+    assert bag.adapted_qos([latched, reliable_qos()]) == (True, False)
+
+
+class BlockingWriter:
+    """A writer whose first write waits for ``release``."""
+
+    flush_interval = 0.5
+
+    def __init__(self):
+        self.release = threading.Event()
+        self.counts = {}
+
+    def add_topic(self, topic, *args):
+        self.counts[topic] = 0
+
+    def write(self, topic, t, data):
+        self.release.wait(10)
+        self.counts[topic] += 1
+
+    def flush_due(self):
+        pass
+
+    def close(self):
+        pass
+
+
+def test_recording_never_blocks_a_full_queue_drops_and_counts():
+    writer = BlockingWriter()
+    rec = bag.Recording(writer, queue_size=5)
+    rec.add_topic('/x', FLOAT64)
+    results = [rec.put('/x', i, b'') for i in range(50)]  # the writer is stuck
+    assert results.count(False) == rec.dropped and 40 <= rec.dropped <= 45
+    writer.release.set()
+    assert rec.close() == {'/x': 50 - rec.dropped}
+
+
+@pytest.mark.parametrize('field,value', [('out', ''), ('queue_size', 0), ('chunk_bytes', 10),
+                                         ('flush_interval', 0.0), ('topics', ('',))])
+def test_bad_recorder_config_names_the_field(tmp_path, field, value):
+    values_ = {'out': str(tmp_path / 'new'), field: value}
+    with pytest.raises(ConfigError, match=f"'{field}'"):
+        bag.RecorderConfig(**values_)
+
+
+def test_recorder_config_refuses_an_existing_bag(tmp_path):
+    with pytest.raises(ConfigError, match="'out'.*exists"):
+        bag.RecorderConfig(out=str(tmp_path))

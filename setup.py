@@ -37,6 +37,8 @@ setup(
         'pyserial>=3.5,<3.6',
     ],
     extras_require={
+        # `btac sweep` / `btac robot --executor ray`: runs on a Ray cluster (optional).
+        'cluster': ['ray>=2.40,<3'],
         # ROS 2 Jazzy from PyPI wheels; skipped where ROS 2 is already installed.
         'ros': [
             'ros-jazzy-rclpy>=7.1.6,<7.2',

@@ -7,7 +7,8 @@ Usage::
 
 Prints wall and CPU time per control step (physics: 48 substeps at 240 Hz) for each robot,
 through the Gymnasium env and for the physics alone (``CrawlerSim.step_period``), per learner
-step for BTAC and flat AC, and the simulated steps per second. The 3-minute
+step for BTAC and flat AC (the trusted step path ``btac robot`` uses), and the simulated
+steps per second. The 3-minute
 budget of the default sweep (2 robots x 2 algorithms x 20 seeds x 3000 steps, 2 jobs) is
 checked against the measured CPU cost and, with --sweep, against the measured wall time. On
 a shared machine wall times include waiting for the CPU; the load average is printed.
@@ -18,10 +19,13 @@ import time
 
 import numpy as np
 
+from btac_ros.core.state_coding import state_point
 from btac_ros.experiments import robot_cli
 from btac_ros.robots.envs import CrawlerEnv
 
 BUDGET_S = 180.0
+ROBOTS = ('a', 'b')  # the default sweep's robots
+ALGORITHMS = ('btac', 'flat')  # the default sweep's learners
 
 
 def time_env(robot, steps):
@@ -55,12 +59,12 @@ def time_physics(robot, steps):
 def time_learner(algorithm, steps):
     """Return (wall s, cpu s) per learner step (TD update + action choice)."""
     agent, coder = robot_cli.make_learner(algorithm, np.random.default_rng(0))
-    feats = [coder.active(robot_cli.state_point(divmod(s, 8))) for s in range(64)]
-    rewards = np.random.default_rng(1).integers(-20, 20, steps).astype(float)
-    a = agent.start(feats[0])
+    feats = [coder.active(state_point(divmod(s, 8), 8)) for s in range(64)]
+    rewards = np.random.default_rng(1).integers(-20, 20, steps).astype(float).tolist()
+    a = agent.start_trusted(*feats[0])
     wall, cpu = time.perf_counter(), time.process_time()
     for r in rewards:
-        a = agent.step(r, feats[a])
+        a = agent.step_trusted(r, *feats[a])
     return (time.perf_counter() - wall) / steps, (time.process_time() - cpu) / steps
 
 
@@ -73,14 +77,14 @@ def main():
     print(f'load average before: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores '
           f'(wall times on a shared machine include waiting for the CPU)')
     cpu_env = {}
-    for robot in robot_cli.ROBOTS:
+    for robot in ROBOTS:
         wall, cpu = time_env(robot, args.steps)
         cpu_env[robot] = cpu
         physics = time_physics(robot, args.steps)
         print(f'robot {robot}: env step {wall * 1e3:.2f} ms wall, {cpu * 1e3:.2f} ms CPU '
               f'({1 / wall:.0f} simulated steps/s wall); physics alone {physics * 1e3:.2f} ms CPU')
     cpu_learn = {}
-    for algorithm in robot_cli.ALGORITHMS:
+    for algorithm in ALGORITHMS:
         wall, cpu = time_learner(algorithm, 5 * args.steps)
         cpu_learn[algorithm] = cpu
         print(f'learner {algorithm}: {wall * 1e6:.0f} us wall, {cpu * 1e6:.0f} us CPU per step')
@@ -93,7 +97,7 @@ def main():
     if args.sweep:
         seeds = list(range(20))
         wall = time.perf_counter()
-        robot_cli.run_sweep(robot_cli.ROBOTS, robot_cli.ALGORITHMS, seeds, 3000, args.jobs)
+        robot_cli.run_sweep(ROBOTS, ALGORITHMS, seeds, 3000, args.jobs)
         wall = time.perf_counter() - wall
         n = 3000 * (len(seeds) * 4 + 2)
         print(f'default sweep: {wall:.1f} s wall with {args.jobs} jobs, {n / wall:.0f} '

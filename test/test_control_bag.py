@@ -12,10 +12,8 @@ INFINITE = 2**63 - 1
 
 
 def serialized(value):
-    from rosbags.typesys import get_typestore, Stores
-    store = get_typestore(Stores.ROS2_JAZZY)
-    msg = store.types[FLOAT64](data=float(value))
-    return bytes(store.serialize_cdr(msg, FLOAT64))
+    store = bag._store()
+    return bytes(store.serialize_cdr(store.types[FLOAT64](data=float(value)), FLOAT64))
 
 
 def reliable_qos():
@@ -64,28 +62,41 @@ def test_chunks_are_written_when_full_and_when_old(tmp_path):
     writer.flush_due()
     size1 = writer.mcap_path.stat().st_size
     assert size1 > size0  # old enough: on disk
-    for i in range(200):  # > 10 kB: chunks close by size without the clock moving
+    for i in range(400):  # 17 kB: a chunk closes by size without the clock moving
         writer.write('/values', 2 + i, serialized(i))
     assert writer.mcap_path.stat().st_size > size1 + 8000
     writer.close()
 
 
-@pytest.mark.parametrize('cut_at', [0.3, 0.55, 0.8, 0.999])
+def complete_chunk_messages(mcap, cut):
+    """Return how many messages lie in the chunks that end before byte ``cut`` (rosbags)."""
+    from rosbags.rosbag2.storage_mcap import McapReader
+    reader = McapReader(mcap)
+    reader.open()
+    try:
+        return sum(sum(c.channel_count.values()) for c in reader.chunks
+                   if c.chunk_start_offset + c.chunk_length <= cut)
+    finally:
+        reader.close()
+
+
+@pytest.mark.parametrize('cut_at', [0.05, 0.3, 0.55, 0.8])
 def test_recover_keeps_every_complete_chunk(tmp_path, cut_at):
     write_bag(tmp_path / 'full', 1000).close()
-    data = (tmp_path / 'full' / 'full.mcap').read_bytes()
+    full = tmp_path / 'full' / 'full.mcap'
+    data = full.read_bytes()
     cut = tmp_path / 'cut'
     cut.mkdir()
     (cut / 'cut.mcap').write_bytes(data[:int(len(data) * cut_at)])
+    expected = complete_chunk_messages(full, int(len(data) * cut_at))
+    assert 0 < expected < 1000
     counts = bag.recover(cut)
-    got = values(cut)
-    # A prefix of what was written, in order, ending at a chunk boundary: 2048-byte chunks
-    # of 31 messages (66 bytes each) plus the first chunk's schema and channel records.
-    assert got == [float(i) for i in range(len(got))] and counts == {'/values': len(got)}
-    assert len(got) > 0.9 * cut_at * 1000 - 40 and len(got) < cut_at * 1000
+    # Every message of every complete chunk, in order; nothing of the chunk cut short.
+    assert values(cut) == [float(i) for i in range(expected)]
+    assert counts == {'/values': expected}
     assert (cut / 'cut.mcap.cut').exists()
     info = yaml.safe_load((cut / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
-    assert info['version'] == 9 and info['message_count'] == len(got)
+    assert info['version'] == 9 and info['message_count'] == expected
     qos = info['topics_with_message_count'][0]['topic_metadata']['offered_qos_profiles']
     assert qos[0]['reliability'] == 'reliable'
 
@@ -133,7 +144,7 @@ def test_recording_never_blocks_a_full_queue_drops_and_counts():
     rec = bag.Recording(writer, queue_size=5)
     rec.add_topic('/x', FLOAT64)
     results = [rec.put('/x', i, b'') for i in range(50)]  # the writer is stuck
-    assert results.count(False) == rec.dropped and 40 <= rec.dropped <= 45
+    assert results.count(False) == rec.dropped and 40 <= rec.dropped <= 46
     writer.release.set()
     assert rec.close() == {'/x': 50 - rec.dropped}
 

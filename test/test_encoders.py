@@ -122,6 +122,15 @@ def test_serial_reverse_and_negative_counts():
     encoder.close()
 
 
+def test_serial_port_failure_is_counted_and_the_count_kept():
+    port, encoder = loop_encoder()
+    port.write(b'25\n')
+    encoder.poll()
+    port.close()                                          # reads now raise
+    assert encoder.poll() == 0
+    assert encoder.count == 25 and encoder.counters[encoders.SERIAL_ERRORS] == 1
+
+
 def test_reset_tracker_small_changes_are_motion():
     tracker = encoders.ResetTracker(max_jump=10)
     assert [tracker.update(x) for x in (0, 3, 13, 4, 0, 500, 2)] == [0, 3, 13, 4, 0, 500, 502]

@@ -26,16 +26,6 @@ def test_local_one_and_two_workers_agree():
     assert one[TASKS[0]] != one[TASKS[2]] or one[TASKS[1]] != one[TASKS[3]]
 
 
-def test_ray_agrees_with_local():
-    ray = pytest.importorskip('ray', reason="Ray not installed (pip install '.[cluster]')")
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
-    try:
-        assert results('ray', 2) == results('local', 1)
-        assert ray.is_initialized()  # a caller's Ray instance is used and left running
-    finally:
-        ray.shutdown()
-
-
 def test_no_tasks_and_unknown_executor():
     assert list(executors.run(robot_cli.run_task, [], 'local', 2)) == []
     with pytest.raises(ValueError, match='dask'):

@@ -8,6 +8,7 @@ import pytest
 
 from btac_ros.cli import main
 from btac_ros.core.settings import PAPER_ROBOT, ROBOT_PROFILES
+from btac_ros.core.state_coding import state_point
 from btac_ros.core.tile_coding import TileCoder
 from btac_ros.experiments import robot_cli
 
@@ -28,14 +29,14 @@ def test_two_joint_distance_csv_is_unchanged(tmp_path, capsys):
 
 def test_64_joint_states_get_independent_features():
     coder = TileCoder()
-    points = [robot_cli.state_point((i, j)) for i in range(8) for j in range(8)]
+    points = [state_point((i, j), 8) for i in range(8) for j in range(8)]
     x = np.array([coder.features(p) for p in points])
     assert np.linalg.matrix_rank(x) == 64
     # Only indices 3 and 4 share a cell of the 7 x 7 grid; the 2 x 2 grid splits them.
-    cells7 = [coder.tile_coords(robot_cli.state_point((i, 0)))[-1][0] for i in range(8)]
+    cells7 = [coder.tile_coords(state_point((i, 0), 8))[-1][0] for i in range(8)]
     assert cells7 == [0, 1, 2, 3, 3, 4, 5, 6]
-    assert coder.tile_coords(robot_cli.state_point((3, 0)))[1][0] == 0
-    assert coder.tile_coords(robot_cli.state_point((4, 0)))[1][0] == 1
+    assert coder.tile_coords(state_point((3, 0), 8))[1][0] == 0
+    assert coder.tile_coords(state_point((4, 0), 8))[1][0] == 1
 
 
 def test_btac_tree_alternates_joint1_joint2():
@@ -141,3 +142,24 @@ def test_random_reference_and_layouts_run():
     assert results[('b', 'random', 0, 5)].shape == (5,)
     assert results[('b', 'btac-factored', 0, 5)].shape == (5,)
     assert results[('b', 'gait', 0, 5)].shape == (5,)
+
+
+def test_robot_c_runs_n_joint_learners(capsys, tmp_path):
+    argv = ['robot', '--robots', 'c', '--algorithms', 'btac-factored,flat-factored,random',
+            '--runs', '1', '--steps', '10', '--jobs', '1', '--no-plot', '--out', str(tmp_path)]
+    assert main(argv) == 0
+    assert 'robot c flat-factored' in capsys.readouterr().out
+    with open(tmp_path / 'distance.csv') as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == (3 + 1) * 10
+    assert {r['algorithm'] for r in rows} == {'gait', 'btac-factored', 'flat-factored', 'random'}
+    assert robot_cli.robot_shape('c') == (8,) * 8 and robot_cli.DEFAULT_STEPS['c'] == 5000
+
+
+def test_flat_over_robot_c_is_refused_in_one_line(capsys, tmp_path):
+    argv = ['robot', '--robots', 'c', '--algorithms', 'flat', '--runs', '1', '--steps', '10',
+            '--out', str(tmp_path)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1 and 'max_actor_mb' in err and 'robot c' in err
+    assert not (tmp_path / 'distance.csv').exists()

@@ -1,8 +1,8 @@
-"""Hobby-servo model: settings validated, 8 target angles, speed-limited moves (servo lag)."""
+"""Hobby-servo model: settings validated, 8 target angles, N joints, speed-limited moves (lag)."""
 import numpy as np
 import pytest
 
-from btac_ros.robots.crawler import CrawlerSim, default_servo, ServoConfig
+from btac_ros.robots.crawler import CrawlerSim, default_servo, ROBOTS, ServoConfig
 
 
 @pytest.mark.parametrize('kwargs, field', [
@@ -15,6 +15,10 @@ from btac_ros.robots.crawler import CrawlerSim, default_servo, ServoConfig
     ({'low': float('inf')}, 'low'),
     ({'positions': 1}, 'positions'),
     ({'positions': 8.0}, 'positions'),
+    ({'low': (-0.5, -0.5, -0.5), 'high': (0.5, 0.5)}, 'high'),
+    ({'low': (-0.5,) * 7, 'high': (0.5,) * 8}, 'low'),
+    ({'low': ((0.0, 1.0),)}, 'low'),
+    ({'low': ()}, 'low'),
 ])
 def test_bad_settings_raise_naming_the_field(kwargs, field):
     with pytest.raises(ValueError, match=f'ServoConfig.{field}'):
@@ -33,7 +37,25 @@ def test_position_angles_spread_evenly_over_the_range():
         cfg.index_to_angle((8, 0))
 
 
-@pytest.mark.parametrize('robot', ['a', 'b'])
+def test_n_joints():
+    cfg = ServoConfig(low=(-0.5, -0.2) * 4, high=0.5)  # a scalar applies to every joint
+    assert cfg.n_joints == 8 and cfg.high == (0.5,) * 8 and len(cfg.low) == 8
+    angles = cfg.position_angles()
+    assert angles.shape == (8, 8)
+    np.testing.assert_allclose(angles[:, 0], cfg.low)
+    np.testing.assert_allclose(angles[:, -1], 0.5)
+    index = (0, 7, 1, 6, 2, 5, 3, 4)
+    q = cfg.index_to_angle(index)
+    np.testing.assert_allclose(q, angles[np.arange(8), index])
+    np.testing.assert_array_equal(cfg.angle_to_index(q + 0.01), index)
+    assert cfg.period_reach(0.2).shape == (8,)
+    for bad in ((0,) * 7, (0,) * 9, (0.0,) * 8, (0, 0, 0, 0, 0, 0, 0, 8)):
+        with pytest.raises(ValueError, match='indices'):
+            cfg.index_to_angle(bad)
+    assert ServoConfig(low=-1.0, high=1.0).n_joints == 1
+
+
+@pytest.mark.parametrize('robot', ROBOTS)
 def test_default_speed_makes_jumps_over_3_positions_too_slow(robot):
     # The paper: a change of more than 3 positions does not finish inside one 0.2 s step.
     reach = default_servo(robot).period_reach(0.2)
@@ -42,32 +64,35 @@ def test_default_speed_makes_jumps_over_3_positions_too_slow(robot):
 
 @pytest.fixture(scope='module')
 def sims():
-    made = {r: CrawlerSim(r) for r in ('a', 'b')}
+    made = {r: CrawlerSim(r) for r in ROBOTS}
     yield made
     for sim in made.values():
         sim.close()
 
 
 def _jump(sim, joint, start, target):
-    """Start both joints at index ``start``, jump ``joint`` to ``target``, run one period."""
-    sim.reset(start_index=(start, start))
-    index = [start, start]
+    """Start all joints at index ``start``, jump ``joint`` to ``target``, run one period."""
+    index = [start] * sim.n_joints
+    sim.reset(start_index=index)
     index[joint] = target
-    goal = sim.position_angles[(0, 1), index]
+    goal = sim.index_angles(index)
     sim.step_period(goal)
     step = (sim.joint_limits[1] - sim.joint_limits[0])[joint] / 7
     return abs(sim.joint_positions()[joint] - goal[joint]) / step  # error in positions
 
 
-@pytest.mark.parametrize('robot', ['a', 'b'])
-@pytest.mark.parametrize('joint', [0, 1])
-def test_servo_lag_7_position_jump_misses_1_position_jump_reaches(sims, robot, joint):
+# (robot, joint, start of the 1-position jump, start and end of the 7-position jump).
+# Robot A's tip is lifted at shoulder index 0; Robot B's bend 2 lies on the floor; Robot C's
+# joints at index 4 keep the feet off the floor (knee index 4 and up lifts the foot).
+JUMPS = [('a', 0, 0, 0, 7), ('a', 1, 0, 0, 7), ('b', 0, 2, 7, 0), ('b', 1, 2, 7, 0),
+         ('c', 0, 4, 7, 0), ('c', 1, 4, 7, 0), ('c', 7, 4, 0, 7)]
+
+
+@pytest.mark.parametrize('robot, joint, near, start_far, far', JUMPS)
+def test_servo_lag_7_position_jump_misses_1_position_jump_reaches(sims, robot, joint, near,
+                                                                  start_far, far):
     sim = sims[robot]
-    # Robot A's tip is lifted at shoulder index 0; Robot B's bend 2 lies on the floor.
-    start = 0 if robot == 'a' else 2
-    assert _jump(sim, joint, start, start + 1) < 0.25
-    far = 7 if robot == 'a' else 0
-    start_far = 0 if robot == 'a' else 7
+    assert _jump(sim, joint, near, near + 1) < 0.25
     assert _jump(sim, joint, start_far, far) > 2.0
 
 

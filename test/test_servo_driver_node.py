@@ -157,23 +157,52 @@ def test_timeout_relax_and_shutdown_full_off(graph, tmp_path):
     assert read_log(log)[-2:] == full_off((0, 1))                   # shutdown: full off
 
 
-@pytest.mark.parametrize('params, words', [
-    ({'hardware': 'pca9685', 'i2c_bus': 99, 'encoder': 'none'}, 'i2c_bus: no I2C bus'),
-    ({'i2c_address': 0x41, 'encoder': 'none'}, 'i2c_address: no device answers at 0x41'),
-    ({'encoder': 'gpio', 'encoder_pins': '[5, 5]'}, 'encoder_pins: GPIO pin in use'),
-    ({'hardware': 'pca9685', 'encoder': 'serial', 'serial_port': '/dev/btac-no-port'},
-     'serial_port: no serial port /dev/btac-no-port'),
-    ({'channels': '[0]'}, "invalid parameter 'channels': must hold one value per joint"),
-    ({'channels': '[3, 3]'}, "invalid parameter 'channels': channel 3 used twice"),
-])
-def test_startup_fault_is_one_line_and_exit_2(tmp_path, params, words):
-    params = {'hardware': 'mock', **params}
-    out = subprocess.run(node_argv('servo_driver_node', **params),
-                         env=child_env(fresh_domain(), tmp_path), capture_output=True,
-                         text=True, timeout=60)
-    lines = (out.stdout + out.stderr).strip().splitlines()
-    assert out.returncode == 2 and len(lines) == 1, out.stdout + out.stderr
-    assert lines[0].startswith('servo_driver: ' + words), lines
+FAULTS = {
+    'no I2C bus': ({'hardware': 'pca9685', 'i2c_bus': 99, 'encoder': 'none'},
+                   'i2c_bus: no I2C bus /dev/i2c-99'),
+    'no device': ({'i2c_address': 0x41, 'encoder': 'none'},
+                  'i2c_address: no device answers at 0x41'),
+    'pin in use': ({'encoder': 'gpio', 'encoder_pins': '[5, 5]'},
+                   'encoder_pins: GPIO pin in use'),
+    'no GPIO': ({'hardware': 'pca9685', 'encoder': 'gpio'},    # the defaults, off a Pi
+                'encoder_pins: cannot open GPIO 17 and 27'),
+    'no serial port': ({'hardware': 'pca9685', 'encoder': 'serial',
+                        'serial_port': '/dev/btac-no-port'},
+                       'serial_port: no serial port /dev/btac-no-port'),
+    'lengths': ({'channels': '[0]'},
+                "invalid parameter 'channels': must hold one value per joint"),
+    'channel twice': ({'channels': '[3, 3]'},
+                      "invalid parameter 'channels': channel 3 used twice"),
+}
+
+
+@pytest.fixture(scope='module')
+def faults(tmp_path_factory):
+    """Start the driver once per fault, all at once; return {fault: (status, output)}."""
+    log_dir = tmp_path_factory.mktemp('faults')
+    procs = {name: subprocess.Popen(node_argv('servo_driver_node', **{'hardware': 'mock', **params}),
+                                    env=child_env(fresh_domain(), log_dir), text=True,
+                                    stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+             for name, (params, _) in FAULTS.items()}
+    results = {}
+    try:
+        for name, proc in procs.items():
+            out, _ = proc.communicate(timeout=60)
+            results[name] = (proc.returncode, out)
+    finally:
+        for proc in procs.values():
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+    return results
+
+
+@pytest.mark.parametrize('fault', FAULTS)
+def test_startup_fault_is_one_line_and_exit_2(faults, fault):
+    status, out = faults[fault]
+    lines = out.strip().splitlines()
+    assert status == 2 and len(lines) == 1, out
+    assert lines[0].startswith('servo_driver: ' + FAULTS[fault][1]), lines
 
 
 def test_help_lists_every_parameter_without_ros():

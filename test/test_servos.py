@@ -67,6 +67,24 @@ def test_a_command_writes_its_counts_and_nothing_else(tmp_path):
     assert servos.angles == [-0.25, 0.5]
 
 
+def test_sixteen_joints_fill_the_board(tmp_path):
+    n = 16
+    servos, log, bus = rig(tmp_path, joints=tuple(f'j{i}' for i in range(n)),
+                           channels=tuple(reversed(range(n))), joint_low=(-0.5,) * n,
+                           joint_high=(0.5,) * n, pulse_low_us=(1200.0,) * n,
+                           pulse_high_us=(1800.0,) * n)
+    _, seen = new_rows(log, 0)
+    angles = [-0.5 + i / (n - 1) for i in range(n)]
+    servos.command(angles, now=0.1)
+    rows, _ = new_rows(log, seen)
+    expected = []
+    for j, angle in enumerate(angles):
+        expected += block(n - 1 - j, counts(1200 + (angle + 0.5) * 600))
+    assert rows == expected
+    with pytest.raises(ConfigError):
+        ServoDriverConfig(joints=tuple(f'j{i}' for i in range(17)))
+
+
 def test_reversed_calibration_mirrors_the_pulses(tmp_path):
     servos, log, bus = rig(tmp_path, pulse_low_us=(1200.0, 1800.0),
                            pulse_high_us=(1800.0, 1200.0))
@@ -143,6 +161,21 @@ def test_shutdown_without_rest_pose_is_full_off(tmp_path):
     servos.close()
     rows, _ = new_rows(log, seen)
     assert rows == full_off(2) + full_off(9)
+
+
+def test_a_failing_i2c_write_is_counted_and_the_driver_goes_on(tmp_path):
+    servos, log, bus = rig(tmp_path)
+    write = bus.write_i2c_block_data
+
+    def broken(*args, **kwargs):
+        raise OSError(5, 'Input/output error')
+    bus.write_i2c_block_data = broken
+    assert servos.command([0.1, 0.1], now=0.1) is None
+    assert servos.counters[sv.I2C_ERRORS] == 2 and servos.angles == [0.1, 0.1]
+    bus.write_i2c_block_data = write                     # the wire is back
+    _, seen = new_rows(log, 0)
+    servos.command([0.1, 0.1], now=0.2)
+    assert new_rows(log, seen)[0] == block(0, counts(1560)) + block(1, counts(1560))
 
 
 def test_pulse_width_is_linear_in_the_angle():

@@ -87,6 +87,7 @@ def test_csv_is_byte_identical_on_ray(reference, tmp_path):
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     try:
         assert run_sweep_cli(tmp_path, '--executor', 'ray', '--jobs', '2') == reference
+        assert ray.is_initialized()  # the caller's Ray instance was used and left running
     finally:
         ray.shutdown()
 

@@ -5,11 +5,11 @@ import numpy as np
 import pytest
 
 from btac_ros.robots.crawler import CrawlerSim, pb
-from btac_ros.robots.encoder import clip_pulses, WheelEncoder
+from btac_ros.robots.wheel import MeasuringWheel
 
 
 def test_one_revolution_gives_200_pulses():
-    enc = WheelEncoder()
+    enc = MeasuringWheel()
     enc.rotate(2 * math.pi)
     assert enc.count == 200
     enc.rotate(-3 * math.pi)
@@ -18,7 +18,7 @@ def test_one_revolution_gives_200_pulses():
 
 
 def test_distance_to_pulses():
-    enc = WheelEncoder()
+    enc = MeasuringWheel()
     enc.roll(math.pi * 0.03)  # one circumference
     assert enc.count == 200
     enc.reset()
@@ -28,7 +28,7 @@ def test_distance_to_pulses():
 
 
 def test_count_is_quantised_to_whole_pulses():
-    enc = WheelEncoder()
+    enc = MeasuringWheel()
     enc.roll(0.6 * enc.metres_per_pulse)
     assert enc.count == 0
     enc.roll(0.6 * enc.metres_per_pulse)
@@ -37,21 +37,11 @@ def test_count_is_quantised_to_whole_pulses():
     assert enc.count == -1  # floor: 0.3 pulse behind the start
 
 
-def test_clipping_to_a_signed_byte():
-    assert clip_pulses(5) == 5
-    assert clip_pulses(127) == 127
-    assert clip_pulses(128) == 127
-    assert clip_pulses(10 ** 6) == 127
-    assert clip_pulses(-128) == -128
-    assert clip_pulses(-129) == -128
-    assert clip_pulses(0) == 0
-
-
 @pytest.mark.parametrize('kwargs', [{'diameter': 0.0}, {'diameter': -0.03},
                                     {'pulses_per_rev': 0}, {'pulses_per_rev': 2.5}])
 def test_bad_wheel_raises(kwargs):
     with pytest.raises(ValueError):
-        WheelEncoder(**kwargs)
+        MeasuringWheel(**kwargs)
 
 
 def test_wheel_follows_the_body_along_its_heading_only():

@@ -5,10 +5,10 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PYTHON:-python3}
-extras=test
+extras=test,cluster
 venv_flags=(--system-site-packages)
 if ! "$PY" -c 'import rclpy' >/dev/null 2>&1; then
-  extras=ros,test
+  extras=ros,test,cluster
   venv_flags=()
 fi
 [ -x .venv/bin/python ] || "$PY" -m venv "${venv_flags[@]}" .venv

@@ -78,6 +78,11 @@ class NdTreePolicy:
             self.n_nodes = self.n_actions - 1
             self.depth = sum(_depth(n) for n in self.shape)
         self._n_split = sum(1 for n in self.shape if n > 1)
+        top = (2 << max(t[3] for t in self.trees)) * self.n_dims if self.trees \
+            else 2 << self.depth
+        if top * self.n_features >= 1 << 62:
+            raise ValueError(f'a tree over {self.shape} with {self.n_features} features has '
+                             f'node ids beyond the store\'s 2^62 keys')
 
     # The implicit trees.
     def _joint(self, t, size):

@@ -10,30 +10,34 @@ the steps taken, at most depth x n_active entries per step, not with the number 
 
 Layout:
 
-* ``slot_of``: dict, key ``j * n_features + i`` (a Python int of any size) -> slot s >= 1;
-* ``theta[s]``: float64, grown by doubling; slot 0 is a constant 0.0 that stands for every
-  absent entry, so ``theta[slots].dot(x)`` is theta_j . x with absent entries 0;
-* the live traces: ``live_slots[:n_live]``, ``live_e[:n_live]`` and per slot its position in
-  that list (-1 when the trace is 0 / pruned).
+* ``slot_of``: dict, key ``j * n_features + i`` -> slot s >= 1, slots in creation order;
+* ``theta[s]`` and ``e_pi[s]``: float64, grown by doubling; slot 0 is a constant 0.0 that
+  stands for every absent entry, so ``theta[slots].dot(x)`` is theta_j . x with absent
+  entries 0;
+* the live traces: the window of recent slots ``[w0, n_slots)`` (contiguous: updated as
+  slices) and ``revived``, the older slots whose trace is non-zero (a short index array).
+  Every other slot has e_pi = 0.
 
 Per step (``ActorCritic``), the paper's rules on the stored entries only:
 
 (6) ``accumulate``: e_pi_ji <- (y_j - f_j) x_i + e_pi_ji on the path entries;
-    ``apply``: theta_ji <- theta_ji + alpha_pi delta e_pi_ji on the live entries;
-(7) ``decay``: e_pi_ji <- gamma lambda_pi e_pi_ji on the live entries.
+    ``apply``: theta <- theta + alpha_pi delta e_pi on the live traces;
+(7) ``decay``: e_pi <- gamma lambda_pi e_pi on the live traces.
 
 The arithmetic of each entry is that of the dense arrays (``accumulate_actor_trace``,
 ``apply_update``, ``decay_trace``) in the same order, so with ``prune_tol = 0`` the store equals
-a dense theta / e_pi bit for bit (tested against ``BinaryTreePolicy``). The cost of a step is
-O(depth x n_active + n_live).
+a dense theta / e_pi bit for bit (tested against ``BinaryTreePolicy``). A step costs
+O(depth x n_active + live traces).
 
-Departure from the paper (pruning): a live trace decays as (gamma lambda)^t but never reaches 0
-before underflow (about 3500 steps at gamma lambda = 0.81), so ``n_live`` would grow with every
-entry touched. Every ``PRUNE_EVERY`` steps the entries with |e_pi| <= prune_tol * (largest
-|increment| so far) are dropped (their trace set to 0; theta is kept). With the default 1e-12
-an entry lives about ln(1e-12) / ln(gamma lambda) steps after its last increment (131 at 0.81).
-This changes theta in the last bits only, but it does change it: ``prune_tol = 0`` drops only
-traces that are exactly 0 (they contribute nothing) and is exact.
+Departure from the paper (pruning): a trace decays as (gamma lambda)^t but only reaches 0 at
+underflow (about 3500 steps at gamma lambda = 0.81), so the live traces would be every entry
+touched in that time. Every ``PRUNE_EVERY`` steps traces with |e_pi| <= prune_tol * (largest
+|coef_j| x max_i |x_i| so far) are set to 0: those of ``revived``, and those of the older half of the
+window, which is then cut off (its live traces join ``revived``; skipped while more than half
+of them are live). With the default 1e-12 an entry stays live about
+ln(1e-12) / ln(gamma lambda) steps after its last increment (131 at 0.81). This changes theta
+in the last bits only, but it does change it: ``prune_tol = 0`` drops only traces that are
+exactly 0 (they contribute nothing) and is exact.
 """
 import sys
 
@@ -46,20 +50,11 @@ PRUNE_EVERY = 16  # steps between two prunings of the live traces
 _INITIAL = 1024
 
 
-def _grown(array, size, fill):
-    """Return ``array`` with capacity >= ``size`` (doubling), new entries ``fill``."""
-    if size <= array.size:
-        return array
-    capacity = max(2 * array.size, size)
-    out = np.full(capacity, fill, dtype=array.dtype)
-    out[:array.size] = array
-    return out
-
-
 class SparseNodeStore:
     """theta_ji and e_pi_ji for the (node, feature) entries ever on a path; see the module doc.
 
-    Node ids j are non-negative ints (the trees' heap keys); features i are 0..n_features-1.
+    Node ids j are non-negative ints with j * n_features < 2^62 (the trees' heap keys);
+    features i are 0..n_features-1.
     """
 
     def __init__(self, n_features, prune_tol=PRUNE_TOL):
@@ -67,12 +62,11 @@ class SparseNodeStore:
         self.prune_tol = check_rate(prune_tol, 'prune_tol', 0.0, 1.0)
         self.slot_of = {}
         self.theta = np.zeros(_INITIAL)
+        self.e_pi = np.zeros(_INITIAL)
         self.n_slots = 1                      # slot 0: the constant 0.0 of absent entries
-        self._live_pos = np.full(_INITIAL, -1, dtype=np.int32)
-        self._live_slots = np.zeros(_INITIAL, dtype=np.int64)
-        self._live_e = np.zeros(_INITIAL)
-        self.n_live = 0
-        self._peak = 0.0                      # largest |increment| accumulated so far
+        self.w0 = 1                           # first slot of the live window
+        self.revived = np.zeros(0, dtype=np.int64)
+        self._peak = 0.0                      # largest |coef_j| * max |x_i| so far
         self._decays = 0
 
     # Reading theta.
@@ -89,21 +83,30 @@ class SparseNodeStore:
     @property
     def n_entries(self):
         """Return the number of stored (node, feature) entries."""
-        return self.n_slots - 1
+        return len(self.slot_of)
+
+    @property
+    def n_live(self):
+        """Return the number of slots the trace updates touch (window and revived)."""
+        return self.n_slots - self.w0 + self.revived.size
 
     # The trace rules (sec. 3.3 steps (6) and (7)).
     def _create(self, keys, slots):
-        """Give a new slot to every key whose slot is 0 (absent); return the slots."""
+        """Give a new slot at the end to every key whose slot is 0 (absent)."""
         n = self.n_slots
         slot_of = self.slot_of
         for j, s in enumerate(slots):
             if s == 0:
                 slot_of[keys[j]] = slots[j] = n
                 n += 1
-        self.theta = _grown(self.theta, n, 0.0)
-        self._live_pos = _grown(self._live_pos, n, -1)
+        if n > self.theta.size:
+            size = max(2 * self.theta.size, n)
+            for name in ('theta', 'e_pi'):
+                old = getattr(self, name)
+                new = np.zeros(size)
+                new[:old.size] = old
+                setattr(self, name, new)
         self.n_slots = n
-        return slots
 
     def accumulate(self, rows, coef, idx, val):
         """Sec. 3.3 step (6) with eq. (9): e_pi_ji <- coef_j x_i + e_pi_ji, creating entries.
@@ -117,65 +120,67 @@ class SparseNodeStore:
         get = self.slot_of.get
         slots = [get(k, 0) for k in keys]
         if 0 in slots:
-            slots = self._create(keys, slots)
+            self._create(keys, slots)
         s = np.array(slots, dtype=np.int64)
-        g = (coef[:, None] * val[None, :]).ravel()
-        pos = self._live_pos[s].astype(np.int64)
-        new = pos < 0
-        if new.any():
-            fresh = s[new]
-            n, k = self.n_live, fresh.size
-            self._live_slots = _grown(self._live_slots, n + k, 0)
-            self._live_e = _grown(self._live_e, n + k, 0.0)
-            self._live_slots[n:n + k] = fresh
-            self._live_e[n:n + k] = 0.0
-            pos[new] = np.arange(n, n + k)
-            self._live_pos[fresh] = pos[new]
-            self.n_live = n + k
-        self._live_e[pos] += g
-        if self.prune_tol > 0.0 and g.size:
-            self._peak = max(self._peak, float(np.abs(g).max()))
+        old = s[s < self.w0]
+        if old.size:
+            old = old[self.e_pi[old] == 0.0]     # not live yet: they join the revived
+            if old.size:
+                self.revived = np.concatenate((self.revived, old))
+        self.e_pi[s] += (coef[:, None] * val[None, :]).ravel()
+        if self.prune_tol > 0.0 and coef.size:
+            self._peak = max(self._peak, float(np.abs(coef).max() * np.abs(val).max()))
 
     def apply(self, alpha, delta):
         """Fig. 3 step (4) / sec. 3.3 step (6): theta <- theta + alpha * delta * e_pi (live)."""
-        n = self.n_live
-        if n:
-            self.theta[self._live_slots[:n]] += self._live_e[:n] * (alpha * delta)
+        w0, n = self.w0, self.n_slots
+        step = alpha * delta
+        self.theta[w0:n] += self.e_pi[w0:n] * step
+        if self.revived.size:
+            r = self.revived
+            self.theta[r] += self.e_pi[r] * step
 
     def decay(self, gamma, lam):
         """Sec. 3.3 step (7): e_pi <- gamma * lambda * e_pi; every PRUNE_EVERY calls, prune."""
-        self._live_e[:self.n_live] *= gamma * lam
+        c = gamma * lam
+        self.e_pi[self.w0:self.n_slots] *= c
+        if self.revived.size:
+            self.e_pi[self.revived] *= c
         self._decays += 1
         if self._decays % PRUNE_EVERY == 0:
             self.prune()
 
     def prune(self):
-        """Drop live traces with |e_pi| <= prune_tol * peak increment (departure, module doc)."""
-        n = self.n_live
-        e = self._live_e[:n]
-        keep = np.abs(e) > self.prune_tol * self._peak
-        if keep.all():
-            return
-        live = self._live_slots[:n]
-        self._live_pos[live[~keep]] = -1
-        kept = live[keep]
-        m = kept.size
-        self._live_e[:m] = e[keep]
-        self._live_slots[:m] = kept
-        self._live_pos[kept] = np.arange(m, dtype=np.int32)
-        self.n_live = m
+        """Zero the traces at or below the threshold; cut the window (departure, module doc)."""
+        threshold = self.prune_tol * self._peak
+        e = self.e_pi
+        r = np.unique(self.revived)
+        dead = np.abs(e[r]) <= threshold
+        e[r[dead]] = 0.0
+        r = r[~dead]
+        w0, n = self.w0, self.n_slots
+        cut = w0 + (n - w0) // 2
+        front = e[w0:cut]
+        live = w0 + np.flatnonzero(np.abs(front) > threshold)
+        if cut > w0 and 2 * live.size <= cut - w0:
+            keep = e[live]
+            front[:] = 0.0
+            e[live] = keep
+            r = np.concatenate((r, live))
+            self.w0 = cut
+        self.revived = r
 
     def reset_trace(self):
         """Zero every trace (start of an episode)."""
-        self._live_pos[self._live_slots[:self.n_live]] = -1
-        self.n_live = 0
+        self.e_pi[self.w0:self.n_slots] = 0.0
+        self.e_pi[self.revived] = 0.0
+        self.revived = np.zeros(0, dtype=np.int64)
+        self.w0 = self.n_slots
 
     # Inspection and state.
     def trace(self, node, i):
-        """Return e_pi_ji (0 for an absent or dead entry)."""
-        s = self.slot_of.get(node * self.n_features + i, 0)
-        p = int(self._live_pos[s]) if s else -1
-        return float(self._live_e[p]) if p >= 0 else 0.0
+        """Return e_pi_ji (0 for an absent entry)."""
+        return float(self.e_pi[self.slot_of.get(node * self.n_features + i, 0)])
 
     def entries(self):
         """Return (nodes int64, features int64, theta float64) of the stored entries, by key."""
@@ -206,16 +211,16 @@ class SparseNodeStore:
         if len(set(keys)) != len(keys):
             raise ValueError('theta_nodes/theta_features list an entry twice')
         self.slot_of = {k: s for s, k in enumerate(keys, start=1)}
-        self.n_slots = len(keys) + 1
-        self.theta = np.zeros(max(_INITIAL, self.n_slots))
+        self.n_slots = self.w0 = len(keys) + 1
+        size = max(_INITIAL, self.n_slots)
+        self.theta = np.zeros(size)
         self.theta[1:self.n_slots] = values
-        self._live_pos = np.full(self.theta.size, -1, dtype=np.int32)
-        self.n_live = 0
+        self.e_pi = np.zeros(size)
+        self.revived = np.zeros(0, dtype=np.int64)
 
     def nbytes(self):
         """Return the bytes held: the arrays, the dict and its int keys and values."""
-        arrays = sum(a.nbytes for a in (self.theta, self._live_pos, self._live_slots,
-                                        self._live_e))
+        arrays = self.theta.nbytes + self.e_pi.nbytes + self.revived.nbytes
         table = sys.getsizeof(self.slot_of)
         objects = sum(map(sys.getsizeof, self.slot_of)) \
             + sum(map(sys.getsizeof, self.slot_of.values()))

@@ -14,6 +14,7 @@ publication) and ``close()``, plus ``counters`` of what went wrong.
 """
 MALFORMED = 'malformed_lines'
 RESETS = 'encoder_resets'
+SERIAL_ERRORS = 'serial_errors'
 GLITCHES = 'encoder_glitches'
 MAX_LINE = 64           # bytes; a longer line without a newline is noise
 
@@ -102,13 +103,21 @@ class SerialEncoder:
         self._sign = -1 if reverse else 1
         self._buffer = b''
         self.count = 0
-        self.counters = {MALFORMED: 0, RESETS: 0, GLITCHES: 0}
+        self.counters = {MALFORMED: 0, RESETS: 0, GLITCHES: 0, SERIAL_ERRORS: 0}
 
     def poll(self):
-        """Read the waiting bytes; return the number of counts read."""
-        waiting = self.port.in_waiting
-        if waiting:
-            self._buffer += self.port.read(waiting)
+        """Read the waiting bytes; return the number of counts read.
+
+        A failing port (a USB cable pulled out) is counted under SERIAL_ERRORS; the count
+        stays where it was.
+        """
+        try:
+            waiting = self.port.in_waiting
+            if waiting:
+                self._buffer += self.port.read(waiting)
+        except OSError:         # serial.SerialException is an OSError
+            self.counters[SERIAL_ERRORS] += 1
+            return 0
         *lines, self._buffer = self._buffer.split(b'\n')
         if len(self._buffer) > MAX_LINE:
             self.counters[MALFORMED] += 1

@@ -8,6 +8,7 @@ The encoder is opened first, so a fault there leaves the servos untouched.
 mock pin factory, and the serial port by a pyserial ``loop://`` port.
 """
 import errno
+import warnings
 
 from btac_ros.drivers.config import StartupError
 from btac_ros.drivers.encoders import GpioEncoder, NoEncoder, SerialEncoder
@@ -61,20 +62,26 @@ def open_encoder(cfg):
 
 
 def _open_gpio(cfg):
-    from gpiozero import GPIOPinInUse, GPIOZeroError
+    from gpiozero import GPIOPinInUse, GPIOZeroError, PinFactoryFallback
 
     factory = None
     if cfg.hardware == 'mock':
         from gpiozero.pins.mock import MockFactory
         factory = MockFactory()
     a, b = cfg.encoder_pins
-    try:
-        return GpioEncoder(a, b, reverse=cfg.encoder_reverse, pin_factory=factory)
-    except GPIOPinInUse as exc:
-        raise StartupError('encoder_pins', f'GPIO pin in use: {exc}') from None
-    except (GPIOZeroError, OSError, RuntimeError) as exc:
-        # The real pin factories (lgpio, RPi.GPIO) raise their own errors for a busy pin.
-        raise StartupError('encoder_pins', f'cannot open GPIO {a} and {b}: {exc}') from None
+    # gpiozero warns once per pin factory it could not load; they go into the one line.
+    with warnings.catch_warnings(record=True) as fallbacks:
+        warnings.simplefilter('always', PinFactoryFallback)
+        try:
+            return GpioEncoder(a, b, reverse=cfg.encoder_reverse, pin_factory=factory)
+        except GPIOPinInUse as exc:
+            raise StartupError('encoder_pins', f'GPIO pin in use: {exc}') from None
+        except (GPIOZeroError, OSError, RuntimeError) as exc:
+            # The real pin factories (lgpio, RPi.GPIO) raise their own errors for a busy pin.
+            tried = '; '.join(str(w.message) for w in fallbacks
+                              if issubclass(w.category, PinFactoryFallback))
+            raise StartupError('encoder_pins', f'cannot open GPIO {a} and {b}: {exc}'
+                               + (f' ({tried})' if tried else '')) from None
 
 
 def _open_serial(cfg):

@@ -11,6 +11,8 @@ Open loop: a hobby servo reports no angle, so the reported joint state is the la
 * ``command_timeout`` s without a valid command: ``hold`` keeps the targets, ``relax``
   sets every channel full off until the next command.
 * :meth:`Servos.close`: to ``rest_pose``, or full off when it is empty.
+* An I2C write that fails at run time (a loose wire, a brown-out of the board) is counted
+  under I2C_ERRORS and the driver goes on; the next command writes every channel again.
 """
 import math
 
@@ -18,6 +20,7 @@ WRONG_LENGTH = 'wrong_length'
 NON_FINITE = 'non_finite'
 CLAMPED = 'clamped'
 TIMEOUTS = 'timeouts'
+I2C_ERRORS = 'i2c_errors'
 
 
 def pulse_us(angle, low, high, pulse_low, pulse_high):
@@ -34,7 +37,8 @@ class Servos:
     def __init__(self, cfg, board, now):
         self.cfg = cfg
         self.board = board
-        self.counters = {WRONG_LENGTH: 0, NON_FINITE: 0, CLAMPED: 0, TIMEOUTS: 0}
+        self.counters = {WRONG_LENGTH: 0, NON_FINITE: 0, CLAMPED: 0, TIMEOUTS: 0,
+                         I2C_ERRORS: 0}
         self.commands = 0
         self.angles = list(cfg.start_pose)
         self.relaxed = False
@@ -45,9 +49,19 @@ class Servos:
     def _write(self, angles):
         cfg = self.cfg
         for j, angle in enumerate(angles):
-            self.board.set_pulse(cfg.channels[j], pulse_us(
+            self._on_bus(self.board.set_pulse, cfg.channels[j], pulse_us(
                 angle, cfg.joint_low[j], cfg.joint_high[j], cfg.pulse_low_us[j],
                 cfg.pulse_high_us[j]))
+
+    def _full_off(self):
+        for channel in self.cfg.channels:
+            self._on_bus(self.board.full_off, channel)
+
+    def _on_bus(self, write, *args):
+        try:
+            write(*args)
+        except OSError:
+            self.counters[I2C_ERRORS] += 1
 
     def command(self, data, now):
         """Apply one command (target angles in rad, in ``joints`` order); return a problem.
@@ -90,8 +104,7 @@ class Servos:
 
     def relax(self):
         """Every joint's channel full off: the servos go limp; the targets stay reported."""
-        for channel in self.cfg.channels:
-            self.board.full_off(channel)
+        self._full_off()
         self.relaxed = True
 
     def close(self):
@@ -100,6 +113,5 @@ class Servos:
             self._write(self.cfg.rest_pose)
             self.angles = list(self.cfg.rest_pose)
         else:
-            for channel in self.cfg.channels:
-                self.board.full_off(channel)
+            self._full_off()
             self.relaxed = True

@@ -9,8 +9,12 @@ so DDS's multicast discovery crosses the veth. Nothing else is reachable from in
 no other interface, no default route. Inside, ``ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET``
 (ROS 2's default), so the two hosts find each other as two machines on one network do.
 
-Faults (``tc netem`` on both veth ends, where the kernel has it): packet loss and delay,
-each applied in both directions; a link cut is the veth taken down for a while.
+Faults: packet loss and delay, each applied in both directions, and a link cut (the veth
+ends taken down for a while). Loss and delay use ``tc netem`` on both veth ends where the
+kernel has it; :class:`TwoHosts` with ``relay=True`` puts a third namespace between the
+hosts instead, whose relay process (:func:`relay`) passes every Ethernet frame from one
+side to the other with the loss and delay set by :meth:`TwoHosts.impair` (for kernels
+without netem). Either way the hosts see one Ethernet link between them.
 
 Teardown on every path: the namespaces (and with them the veth pair) are deleted by
 ``__exit__`` (exceptions and Ctrl-C), at interpreter exit (``atexit``), on SIGTERM/SIGHUP
@@ -20,12 +24,18 @@ and delay, ``tc`` with the kernel's netem qdisc; :func:`unavailable` and
 :func:`netem_unavailable` give the reason when not.
 """
 import atexit
+import heapq
 import json
 import os
+import random
 import re
+import select
 import shutil
 import signal
+import socket
+import struct
 import subprocess
+import sys
 import threading
 import time
 
@@ -33,7 +43,7 @@ PREFIX = 'btac'
 ADDRESSES = {'robot': '10.213.0.1', 'learner': '10.213.0.2'}
 NETMASK = 24
 MULTICAST = '224.0.0.0/4'
-_NAME = re.compile(rf'^{PREFIX}(\d+)[a-z]*[rl]$')
+_NAME = re.compile(rf'^{PREFIX}(\d+)[a-z]*[rlm]$')
 
 
 def _ip(*args, check=True):
@@ -107,7 +117,7 @@ class TwoHosts:
     ROLES = ('robot', 'learner')
     _count = 0
 
-    def __init__(self):
+    def __init__(self, relay=False, seed=0):
         reason = unavailable()
         if reason:
             raise RuntimeError(f'two hosts: {reason}')
@@ -116,6 +126,9 @@ class TwoHosts:
         base = f'{PREFIX}{os.getpid()}{tag}'
         self.ns = {'robot': f'{base}r', 'learner': f'{base}l'}
         self.dev = dict(self.ns)  # the veth end in each namespace has the namespace's name
+        self.middle = f'{base}m' if relay else None
+        self.seed = seed
+        self._relay = None
         self._up = False
         self._old_handlers = {}
         self._lock = threading.Lock()
@@ -151,8 +164,24 @@ class TwoHosts:
         self._up = True
         _ip('netns', 'add', robot)
         _ip('netns', 'add', learner)
-        _ip('link', 'add', self.dev['robot'], 'netns', robot, 'type', 'veth',
-            'peer', 'name', self.dev['learner'], 'netns', learner)
+        if self.middle is None:
+            _ip('link', 'add', self.dev['robot'], 'netns', robot, 'type', 'veth',
+                'peer', 'name', self.dev['learner'], 'netns', learner)
+        else:
+            # robot <-veth-> middle (relay) <-veth-> learner; the middle has no address.
+            mid = self.middle
+            _ip('netns', 'add', mid)
+            for role in self.ROLES:
+                _ip('link', 'add', self.dev[role], 'netns', self.ns[role], 'type', 'veth',
+                    'peer', 'name', f'{self.dev[role]}x', 'netns', mid)
+                _ip('-n', mid, 'link', 'set', 'dev', f'{self.dev[role]}x', 'up', 'promisc',
+                    'on')
+            self._relay = subprocess.Popen(
+                ['ip', 'netns', 'exec', mid, sys.executable, '-m', 'btac_ros.experiments.hosts',
+                 'relay', f'{self.dev["robot"]}x', f'{self.dev["learner"]}x', str(self.seed)],
+                stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+            if self._relay.stdout.readline().strip() != 'ready':
+                raise RuntimeError('two hosts: the relay did not start')
         for role in self.ROLES:
             ns, dev = self.ns[role], self.dev[role]
             _ip('-n', ns, 'link', 'set', 'lo', 'up')
@@ -164,7 +193,11 @@ class TwoHosts:
         with self._lock:
             if not self._up:
                 return
-            for ns in self.ns.values():
+            if self._relay is not None:
+                self._relay.kill()
+                self._relay.wait()
+                self._relay = None
+            for ns in (*self.ns.values(), *([self.middle] if self.middle else [])):
                 _ip('netns', 'del', ns, check=False)
             self._up = False
 
@@ -209,6 +242,29 @@ class TwoHosts:
         thread.start()
         return thread
 
+    def impair(self, loss=0.0, delay=0.0):
+        """Drop a fraction ``loss`` of the frames and delay each by ``delay`` s, each way.
+
+        With the relay, its settings; else ``tc netem`` (RuntimeError where it is missing).
+        """
+        if self._relay is not None:
+            self._relay.stdin.write(f'{float(loss)} {float(delay)}\n')
+            self._relay.stdin.flush()
+            if self._relay.stdout.readline().strip() != 'ok':
+                raise RuntimeError('two hosts: the relay did not take the settings')
+            return
+        reason = netem_unavailable()
+        if reason:
+            raise RuntimeError(f'two hosts: {reason} (use TwoHosts(relay=True))')
+        self.clear_netem()
+        spec = []
+        if loss:
+            spec += ['loss', f'{loss * 100:g}%']
+        if delay:
+            spec += ['delay', f'{delay * 1000:g}ms']
+        if spec:
+            self.netem(*spec)
+
     def netem(self, *spec):
         """Apply ``tc netem`` ``spec`` (e.g. 'loss', '5%' or 'delay', '20ms') on both ends."""
         for role in self.ROLES:
@@ -227,3 +283,80 @@ def network(hosts):
     """Return the context of ``hosts`` hosts: None (one host) or a :class:`TwoHosts`."""
     import contextlib
     return contextlib.nullcontext() if hosts == 1 else TwoHosts()
+
+
+ETH_P_ALL = 0x0003
+ETH_P_IP = 0x0800
+
+
+def _no_udp_checksum(frame):
+    """Return ``frame`` with the UDP checksum of an IPv4 first fragment set to 0 (none).
+
+    A frame sent on a veth may carry only a partial UDP checksum (the sum is left to the
+    'hardware'); relayed through a packet socket it would be dropped as corrupt.
+    IPv4 allows UDP without a checksum.
+    """
+    if len(frame) < 34 or struct.unpack_from('!H', frame, 12)[0] != ETH_P_IP or frame[23] != 17:
+        return frame
+    if struct.unpack_from('!H', frame, 20)[0] & 0x1FFF:  # not the first fragment
+        return frame
+    at = 14 + (frame[14] & 0x0F) * 4 + 6
+    return frame[:at] + b'\0\0' + frame[at + 2:]
+
+
+def relay(dev_a, dev_b, seed, control=sys.stdin, report=sys.stdout):
+    """Pass every frame between ``dev_a`` and ``dev_b`` with loss and delay (both ways).
+
+    Runs in the middle namespace until ``control`` closes; each line 'LOSS DELAY' on it sets
+    the fraction of frames dropped and the delay in s (answered 'ok').
+    """
+    socks = []
+    for dev in (dev_a, dev_b):
+        s = socket.socket(socket.AF_PACKET, socket.SOCK_RAW, socket.htons(ETH_P_ALL))
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 22)
+        s.bind((dev, 0))
+        socks.append(s)
+    other = {socks[0]: socks[1], socks[1]: socks[0]}
+    rng = random.Random(seed)
+    loss = delay = 0.0
+    pending = []  # (due, seq, socket, frame)
+    seq = 0
+    fd = control.fileno()
+    report.write('ready\n')
+    report.flush()
+    while True:
+        timeout = max(0.0, pending[0][0] - time.monotonic()) if pending else None
+        ready, _, _ = select.select([fd, *socks], [], [], timeout)
+        for s in ready:
+            if s == fd:
+                line = control.readline()
+                if not line:
+                    return
+                loss, delay = (float(x) for x in line.split())
+                report.write('ok\n')
+                report.flush()
+                continue
+            frame, addr = s.recvfrom(65536)
+            if addr[2] == socket.PACKET_OUTGOING or (loss and rng.random() < loss):
+                continue
+            frame = _no_udp_checksum(frame)
+            if delay:
+                seq += 1
+                heapq.heappush(pending, (time.monotonic() + delay, seq, other[s], frame))
+            else:
+                _send(other[s], frame)
+        now = time.monotonic()
+        while pending and pending[0][0] <= now:
+            _, _, s, frame = heapq.heappop(pending)
+            _send(s, frame)
+
+
+def _send(sock, frame):
+    try:
+        sock.send(frame)
+    except OSError:
+        pass  # the link is down (a cut): the frame is lost, as on a wire
+
+
+if __name__ == '__main__' and sys.argv[1:2] == ['relay']:
+    relay(sys.argv[2], sys.argv[3], int(sys.argv[4]))

@@ -123,12 +123,12 @@ def make_learner(algorithm, rng, settings=PAPER_ROBOT, shape=(8, 8)):
     return agent, coder
 
 
-def check_memory(algorithm, shape):
-    """Raise ValueError (one line) when the actor of ``algorithm`` over ``shape`` is too big."""
+def check_memory(algorithm, shape, steps):
+    """Raise ValueError (one line) when the actor of a ``steps``-step run would be too big."""
     kind, layout = algorithm_spec(algorithm)
     coder = make_coder('auto', len(shape))
     check_actor_memory(kind, layout, shape, coder.n_features, MAX_ACTOR_MB,
-                       n_active=coder.n_active)
+                       n_active=coder.n_active, steps=steps)
 
 
 def run_seeds(seed):
@@ -351,13 +351,13 @@ def robot_shape(robot):
     return (m.servo.positions,) * m.n_joints
 
 
-def check_learners(robots, algorithms):
+def check_learners(robots, algorithms, steps):
     """Return a one-line error if a learner does not fit in memory on a robot, else None."""
     for r in robots:
         for a in algorithms:
             if a in LEARNERS:
                 try:
-                    check_memory(a, robot_shape(r))
+                    check_memory(a, robot_shape(r), steps[r])
                 except ValueError as exc:
                     return f'--algorithms {a} on robot {r}: {exc}'
     return None
@@ -382,7 +382,7 @@ def run(args):
     seeds = [args.seed + k for k in range(args.runs)]
     steps = {r: args.steps or DEFAULT_STEPS[r] for r in robots}
     settings = ROBOT_PROFILES[args.settings]
-    message = check_learners(robots, algorithms)
+    message = check_learners(robots, algorithms, steps)
     if message:
         print(f'btac robot: error: {message}', file=sys.stderr)
         return 2

@@ -99,10 +99,11 @@ def param_values(text):
 
 
 def add_arguments(parser):
-    parser.add_argument('--param', type=param_values, action='append', required=True,
+    parser.add_argument('--param', type=param_values, action='append', default=[],
                         metavar='NAME=V1,V2,...',
                         help=f'a rate and its values (repeatable); names: {", ".join(PARAMS)} '
-                             f'(lambda = lambda_v and lambda_pi together)')
+                             f'(lambda = lambda_v and lambda_pi together); none: the base '
+                             f'settings alone (one cell, param "base")')
     parser.add_argument('--grid', action='store_true',
                         help='every combination of the values (default: one at a time)')
     parser.add_argument('--settings', choices=tuple(ROBOT_PROFILES), default='paper',
@@ -127,9 +128,12 @@ def cells(params, grid=False):
     """Return the cells [(param, value, {name: float})] of ``params`` [(name, values)].
 
     One at a time: one cell per value of each parameter. Grid: one per combination, param
-    and value joined with ';'. A parameter listed twice keeps its last values.
+    and value joined with ';'. A parameter listed twice keeps its last values. No parameter:
+    the base settings alone, param 'base' (the value column then names the profile).
     """
     params = dict(params)
+    if not params:
+        return [('base', '', {})]
     if not grid:
         return [(name, repr(v), {name: v}) for name, values in params.items() for v in values]
     names = list(params)
@@ -336,8 +340,9 @@ def plot(folder, rows, robots, algorithms, params, grid, gait_last, seeds):
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
     means = cell_means(rows, seeds)
-    panels = [GRID_SEP.join(name for name, _ in params)] if grid else \
-        list(dict.fromkeys(name for name, _ in params))
+    panels = [GRID_SEP.join(name for name, _ in params) or 'base'] if grid or not params \
+        else list(dict.fromkeys(name for name, _ in params))
+    grid = grid or not params
     for r in robots:
         fig, axes = plt.subplots(1, len(panels), figsize=(4.5 * len(panels), 3.8),
                                  squeeze=False)
@@ -374,7 +379,11 @@ def run(args):
     robots, algorithms = args.robots, args.algorithms
     seeds = [args.seed + k for k in range(args.runs)]
     steps = {r: args.steps or robot_cli.DEFAULT_STEPS[r] for r in robots}
-    cell_list = cells(args.param, args.grid)
+    message = robot_cli.check_learners(robots, algorithms, steps)
+    if message:
+        print(f'btac sweep: error: {message}', file=sys.stderr)
+        return 2
+    cell_list = [(p, v or args.settings, c) for p, v, c in cells(args.param, args.grid)]
     tasks = [robot_cli.Task(r, 'gait', 0, steps[r]) for r in robots]
     owner = {}
     for r in robots:

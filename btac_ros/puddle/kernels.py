@@ -191,7 +191,7 @@ def stream_next(stream, pos, slot):
     return stream[i]
 
 
-@njit(**JIT)
+@njit(**JIT, inline='always')
 def agent_uniform(d):
     """Return the learner's next uniform: replayed from ``u_agent`` or drawn."""
     if d.u_agent.size > 0:
@@ -288,7 +288,7 @@ def tree_depth(children):
     return deepest
 
 
-@njit(**JIT)
+@njit(**JIT, inline='always')
 def node_prob(actor, sc, j, n, idx, val):
     """f_j = sigmoid(sum_i theta_ji x_i(t)), eq. (8), sec. 3.3 step (3b)."""
     z = 0.0
@@ -297,7 +297,7 @@ def node_prob(actor, sc, j, n, idx, val):
     return sigmoid(z)
 
 
-@njit(**JIT)
+@njit(**JIT, inline='always')
 def tree_sample(actor, sc, children, n, idx, val, d, path, coef):
     """Sec. 3.3 step (3) (a)-(e) (``BinaryTreePolicy.sample_sparse``): return (a, path length).
 
@@ -323,7 +323,7 @@ def tree_sample(actor, sc, children, n, idx, val, d, path, coef):
     return -1 - child, n_path
 
 
-@njit(**JIT)
+@njit(**JIT, inline='always')
 def tree_actor_update(actor, sc, path, coef, n_path, n, idx, val, alpha_pi, delta, inv_c):
     """Sec. 3.3 steps (6) and (7) with eq. (9) (``accumulate_actor_trace``); return the scale.
 

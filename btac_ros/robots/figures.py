@@ -1,8 +1,9 @@
 """Figures of the simulated robots for the README (PyBullet's CPU renderer, DIRECT mode).
 
-``python -m btac_ros.robots.figures docs/figures`` writes ``robot_models.png`` (Robot A and
-Robot B in the poses of their hand-written gaits) and ``robot_servo_lag.png`` (commanded vs
-measured joint angles during the gaits: the servo lag behind the hidden state).
+``python -m btac_ros.robots.figures docs/figures`` writes ``robot_models.png`` (Robots A, B
+and C in the poses of their hand-written gaits) and ``robot_servo_lag.png`` (commanded vs
+measured angles of the first two joints during the gaits: the servo lag behind the hidden
+state).
 """
 import pathlib
 import sys
@@ -11,6 +12,7 @@ import numpy as np
 
 from btac_ros.robots.crawler import CrawlerSim, pb
 from btac_ros.robots.gaits import gait
+from btac_ros.robots.models import ROBOTS
 
 
 def snapshot(sim, *, width=320, height=240, yaw=35.0, pitch=-25.0, distance=0.35):
@@ -40,7 +42,7 @@ def gait_strip(robot, width=320, height=240):
 
 
 def servo_trace(robot, steps=12, every=4):
-    """Run ``robot``'s gait; return (t s, commanded rad [n, 2], measured rad [n, 2])."""
+    """Run ``robot``'s gait; return (t s, commanded rad [n, N], measured rad [n, N])."""
     t, commanded, measured = [], [], []
     with CrawlerSim(robot) as sim:
         cycle = gait(robot)
@@ -63,19 +65,21 @@ def main(argv=None):
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
-    fig, axes = plt.subplots(2, 4, figsize=(12, 4.8))
-    for row, robot in zip(axes, ('a', 'b')):
+    fig, axes = plt.subplots(len(ROBOTS), 4, figsize=(12, 2.4 * len(ROBOTS)))
+    for row, robot in zip(axes, ROBOTS):
+        for ax in row:
+            ax.axis('off')
         for ax, (index, image) in zip(row, gait_strip(robot)):
             ax.imshow(image)
-            ax.set_title(f'Robot {robot.upper()}: targets {index}', fontsize=9)
-            ax.axis('off')
+            ax.set_title(f'Robot {robot.upper()}: targets {index}', fontsize=7)
     fig.tight_layout()
     fig.savefig(folder / 'robot_models.png', dpi=100)
     plt.close(fig)
-    fig, axes = plt.subplots(1, 2, figsize=(11, 3.4))
-    names = {'a': ('shoulder (joint1)', 'elbow (joint2)'), 'b': ('bend (joint1)',
-                                                               'twist (joint2)')}
-    for ax, robot in zip(axes, ('a', 'b')):
+    fig, axes = plt.subplots(1, len(ROBOTS), figsize=(5.5 * len(ROBOTS), 3.4))
+    names = {'a': ('shoulder (joint1)', 'elbow (joint2)'),
+             'b': ('bend (joint1)', 'twist (joint2)'),
+             'c': ('front-left hip', 'front-left knee')}
+    for ax, robot in zip(axes, ROBOTS):
         t, commanded, measured = servo_trace(robot)
         for j, colour in enumerate(('tab:blue', 'tab:orange')):
             ax.step(t, commanded[:, j], where='pre', color=colour, ls='--', lw=1,

@@ -18,7 +18,7 @@ from btac_ros.drivers import encoders
 from btac_ros.drivers.config import ServoDriverConfig
 from btac_ros.drivers.hardware import open_board, open_bus, open_encoder
 from btac_ros.drivers.pca9685 import actual_frequency
-from btac_ros.drivers.servos import Servos
+from btac_ros.drivers.servos import I2C_ERRORS, Servos
 
 NAME = 'servo_driver'
 PARAMS = param_table(ServoDriverConfig)
@@ -97,7 +97,9 @@ class ServoDriverNode:
         from btac_ros.ros.diagnostics import diagnostic_array
         counters = {**self.servos.counters, **self.encoder.counters}
         grew, self._counted = sum(counters.values()) > self._counted, sum(counters.values())
-        if self.servos.relaxed:
+        if counters[I2C_ERRORS]:
+            level, message = 'ERROR', 'I2C writes failed (see i2c_errors): check the board'
+        elif self.servos.relaxed:
             level, message = 'WARN', 'servos relaxed (full off) until the next command'
         elif self.servos.timed_out:
             level, message = 'WARN', f'no command for {self.cfg.command_timeout} s: holding'

@@ -1,0 +1,60 @@
+"""Cost of recording: lockstep graph throughput with and without ``--bag``, bag bytes per step.
+
+Runs ``btac graph`` ``--pairs`` times without and with the recorder, alternating (so both
+see the same machine load), and prints the median steps/s of each (the learner's steps
+per second between its first and last step), their ratio, and the bag's size per step.
+Target: recording costs at most 10 % of the throughput.
+
+    .venv/bin/python benchmarks/bench_record.py --steps 3000 --pairs 3
+"""
+import argparse
+import json
+import os
+import pathlib
+import statistics
+import sys
+import tempfile
+
+from btac_ros.control.bag import mcap_bytes
+from btac_ros.experiments import graph
+
+
+def one(out, steps, seed, bag):
+    code, _ = graph.run_graph('a', steps, seed, out, progress=False, bag=bag)
+    if code != 0:
+        raise SystemExit(f'learner exited with {code}; see {out / "learner.log"}')
+    return json.loads((out / 'summary.json').read_text())
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--steps', type=int, default=3000)
+    parser.add_argument('--pairs', type=int, default=3)
+    parser.add_argument('--seed', type=int, default=0)
+    args = parser.parse_args(argv)
+    root = pathlib.Path(tempfile.mkdtemp(prefix='bench_record_'))
+    load_before = os.getloadavg()
+    plain, recorded, sizes = [], [], []
+    for i in range(args.pairs):
+        plain.append(one(root / f'plain{i}', args.steps, args.seed, False)['steps_per_s'])
+        info = one(root / f'bag{i}', args.steps, args.seed, True)
+        recorded.append(info['steps_per_s'])
+        sizes.append(mcap_bytes(root / f'bag{i}' / 'bag') / info['steps'])
+        print(f'  pair {i + 1}: without bag {plain[-1]:.0f} steps/s, with bag '
+              f'{recorded[-1]:.0f} steps/s, bag {sizes[-1]:.0f} bytes/step', flush=True)
+    p, r = statistics.median(plain), statistics.median(recorded)
+    print(f'bench_record: robot a, {args.steps} lockstep steps, {args.pairs} pairs of runs')
+    print(f'  median throughput: without bag {p:.0f} steps/s, with bag {r:.0f} steps/s '
+          f'-> recording costs {100 * (1 - r / p):.1f} % (target <= 10 %)')
+    print('  per-pair cost: ' + ', '.join(f'{100 * (1 - b / a):.1f} %'
+                                           for a, b in zip(plain, recorded)))
+    print(f'  bag size: {statistics.median(sizes):.0f} bytes/step (MCAP, uncompressed; '
+          '7 topics: about 6 messages per step)')
+    print(f'  load average before/after (1 min): {load_before[0]:.2f} / '
+          f'{os.getloadavg()[0]:.2f} on {os.cpu_count()} cores')
+    print(f'  run folders: {root}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,129 @@
+"""Sparse node store (sec. 3.3 steps (6), (7)): dense equality, pruning, state, memory."""
+import tracemalloc
+
+import numpy as np
+import pytest
+
+from btac_ros.core.actor_critic import accumulate_actor_trace
+from btac_ros.core.agents import estimate_actor_mb, make_agent
+from btac_ros.core.critic import apply_update, decay_trace
+from btac_ros.core.node_store import SparseNodeStore
+from btac_ros.core.state_coding import make_coder, state_point
+
+
+def _random_steps(seed, n_nodes, n_features, steps, episode=0):
+    """Yield (rows, coef, idx, val, alpha * delta, reset) of random path updates."""
+    rng = np.random.default_rng(seed)
+    for t in range(steps):
+        rows = rng.choice(n_nodes, size=rng.integers(1, 5), replace=False)
+        idx = np.sort(rng.choice(n_features, size=3, replace=False))
+        yield (rows, rng.normal(size=rows.size), idx, rng.random(3), float(rng.normal()),
+               bool(episode) and t % episode == episode - 1)
+
+
+def _dense_of(store, n_nodes):
+    theta, e_pi = np.zeros((n_nodes, store.n_features)), np.zeros((n_nodes, store.n_features))
+    for key, slot in store.slot_of.items():
+        j, i = divmod(key, store.n_features)
+        theta[j, i] = store.theta[slot]
+        e_pi[j, i] = store.trace(j, i)
+    return theta, e_pi
+
+
+@pytest.mark.parametrize('episode', [0, 97])
+def test_exact_store_equals_dense_arrays_bit_for_bit(episode):
+    """prune_tol = 0: the store's theta and e_pi are the dense rules' to the last bit."""
+    n_nodes, nf, c = 10000, 6, 0.3       # small gamma * lambda: traces reach 0 (underflow)
+    store = SparseNodeStore(nf, prune_tol=0.0)
+    theta, e_pi = np.zeros((n_nodes, nf)), np.zeros((n_nodes, nf))
+    for rows, coef, idx, val, ad, reset in _random_steps(0, n_nodes, nf, 1500, episode):
+        accumulate_actor_trace(e_pi, rows, coef, idx, val)
+        apply_update(theta, ad, 1.0, e_pi)
+        decay_trace(e_pi, c, 1.0)
+        store.accumulate(rows, coef, idx, val)
+        store.apply(ad, 1.0)
+        store.decay(c, 1.0)
+        if reset:
+            e_pi.fill(0.0)
+            store.reset_trace()
+    got_theta, got_e = _dense_of(store, n_nodes)
+    np.testing.assert_array_equal(got_theta, theta)
+    np.testing.assert_array_equal(got_e, e_pi)
+    assert store.n_entries == np.count_nonzero(theta)
+    # Underflowed traces left the window: the updates touch far fewer slots than exist.
+    assert store.n_live < store.n_entries / 2
+
+
+def test_pruned_store_stays_close_and_bounded():
+    """Default pruning (departure): theta within 1e-9 of the dense rules, few live traces."""
+    n_nodes, nf, c = 400, 6, 0.81
+    store = SparseNodeStore(nf)
+    theta, e_pi = np.zeros((n_nodes, nf)), np.zeros((n_nodes, nf))
+    for rows, coef, idx, val, ad, _ in _random_steps(1, n_nodes, nf, 3000):
+        accumulate_actor_trace(e_pi, rows, coef, idx, val)
+        apply_update(theta, ad, 1.0, e_pi)
+        decay_trace(e_pi, c, 1.0)
+        store.accumulate(rows, coef, idx, val)
+        store.apply(ad, 1.0)
+        store.decay(c, 1.0)
+    got_theta, got_e = _dense_of(store, n_nodes)
+    np.testing.assert_allclose(got_theta, theta, rtol=0, atol=1e-9)
+    assert np.abs(theta).max() > 0.1
+    # Live: about 131 steps (ln 1e-12 / ln 0.81) of at most 4 x 3 entries, twice (window).
+    assert store.n_live < 2 * (131 + 16) * 12
+    assert np.count_nonzero(e_pi) > np.count_nonzero(got_e)
+
+
+def test_entries_round_trip_and_bad_loads():
+    store = SparseNodeStore(5)
+    store.accumulate(np.array([7, 2]), np.array([0.5, -0.5]), np.array([1, 4]),
+                     np.array([1.0, 2.0]))
+    store.apply(0.1, 2.0)
+    nodes, features, theta = store.entries()
+    assert list(zip(nodes.tolist(), features.tolist())) == [(2, 1), (2, 4), (7, 1), (7, 4)]
+    np.testing.assert_allclose(theta, [-0.1, -0.2, 0.1, 0.2])
+    other = SparseNodeStore(5)
+    other.load(nodes, features, theta)
+    assert other.preference(7, [1, 4], np.array([1.0, 1.0])) == pytest.approx(0.3)
+    assert other.preference(3, [1], np.array([1.0])) == 0.0          # absent: theta 0
+    assert other.trace(7, 1) == 0.0
+    for bad in [([1], [5], [0.0]), ([1, 1], [0, 0], [0.0, 1.0]), ([1.5], [0], [0.0]),
+                ([1], [0], [np.nan]), ([1, 2], [0], [0.0]), ([-1], [0], [0.0])]:
+        with pytest.raises(ValueError, match='theta'):
+            other.load(*(np.array(b) for b in bad))
+
+
+def test_nbytes_is_an_honest_count():
+    """The store's own byte count agrees with tracemalloc on the same run."""
+    tracemalloc.start()
+    try:
+        store = SparseNodeStore(50)
+        for rows, coef, idx, val, ad, _ in _random_steps(2, 10 ** 6, 50, 2000):
+            store.accumulate(rows, coef, idx, val)
+            store.apply(ad, 1.0)
+            store.decay(0.81, 1.0)
+        traced = tracemalloc.get_traced_memory()[0]
+    finally:
+        tracemalloc.stop()
+    assert store.n_entries > 10000
+    assert 0.8 * traced < store.nbytes() < 1.2 * traced
+
+
+def test_memory_of_a_5000_step_run_at_8_joints():
+    """N = 8, P = 8 (16.7 million actions): weights and traces of 5000 steps far below 200 MB."""
+    shape = (8,) * 8
+    coder = make_coder('hashed', shape)
+    agent = make_agent('btac', 'alternating', shape, coder.n_features, rng=0)
+    store = agent.policy.store
+    rng = np.random.default_rng(0)
+    a = agent.start_trusted(*coder.active(state_point(np.unravel_index(0, shape), 8)))
+    steps = 5000
+    for _ in range(steps):
+        # The state is the commanded target (sec. 5), the reward random.
+        x = coder.active(state_point(np.unravel_index(a, shape), 8))
+        a = agent.step_trusted(float(rng.normal()), *x)
+    mb = store.nbytes() / 1e6
+    assert store.n_entries > 100 * steps          # the run did touch many new entries
+    assert mb < 150.0, mb
+    assert mb < estimate_actor_mb('btac', 'alternating', shape, coder.n_features,
+                                  n_active=coder.n_active, steps=steps)

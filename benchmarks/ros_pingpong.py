@@ -16,7 +16,9 @@ import sys
 import time
 
 import rclpy
+from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
+from rclpy.task import Future
 from rclpy.qos import HistoryPolicy, QoSProfile, qos_profile_sensor_data, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -33,6 +35,7 @@ def sim(node, executor, args):
     pubs = [node.create_publisher(t, n, RELIABLE) for t, n in
             ((JointState, 'joint_states'), (Int32, 'wheel_encoder'), (Clock, '/clock'))]
     state = {'n': 0, 't0': None}
+    done = Future()
 
     def publish():
         ns = state['n'] * 200_000_000
@@ -45,21 +48,24 @@ def sim(node, executor, args):
             pub.publish(msg)
 
     def on_command(msg):
+        print("cmd", flush=True)
         state['n'] += 1
         if state['n'] == WARMUP:
             state['t0'] = time.monotonic()
         if state['n'] >= args.rounds + WARMUP:
             rate = args.rounds / (time.monotonic() - state['t0'])
             print(f'{rate:.1f} round trips/s ({1e3 / rate:.3f} ms each)', flush=True)
-            raise SystemExit(0)
+            done.set_result(rate)
+            return
         publish()
     node.create_subscription(Float64MultiArray, 'forward_position_controller/commands',
                              on_command, RELIABLE)
     while pubs[0].get_subscription_count() == 0 or pubs[1].get_subscription_count() == 0:
         executor.spin_once(timeout_sec=0.05)
     time.sleep(0.5)
-    publish()
-    executor.spin()
+    while not done.done():
+        publish()  # again if the first one went before the learner's reader matched
+        executor.spin_until_future_complete(done, timeout_sec=1.0)
 
 
 def learner(node, executor, args):
@@ -73,6 +79,7 @@ def learner(node, executor, args):
         state['stamp'] = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
 
     def on_enc(msg):
+        print("enc", state, flush=True)
         if state['stamp'] is None:
             return
         cmd.layout.dim[0].label = f'lockstep:{state["stamp"]}'
@@ -98,7 +105,7 @@ def main(argv=None):
     executor.add_node(node)
     try:
         (sim if args.role == 'sim' else learner)(node, executor, args)
-    except (KeyboardInterrupt, SystemExit):
+    except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
         rclpy.try_shutdown()

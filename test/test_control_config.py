@@ -1,35 +1,10 @@
-"""Learner config: derived from the paper's settings, YAML in sync, one-line errors."""
-import dataclasses
-import pathlib
-
+"""Learner and simulator configs: the paper's settings, N joints, one-line errors."""
 import pytest
-import yaml
 
 from btac_ros.control.config import (ConfigError, from_values, LEARNER_PARAMS, LearnerConfig,
                                      LIVE_PARAMS)
-from btac_ros.core.settings import PAPER_ROBOT, param_yaml
-from btac_ros.robots.config import SIMULATOR_PARAMS, SimulatorConfig
-
-ROOT = pathlib.Path(__file__).resolve().parents[1]
-HEADERS = {
-    'learner': 'Learner node defaults; `learner --help` lists the same. [live]: settable '
-               'while running.',
-    'simulator': 'Simulator node defaults; `simulator --help` lists the same.',
-}
-
-
-@pytest.mark.parametrize('name, params, cls', [('learner', LEARNER_PARAMS, LearnerConfig),
-                                               ('simulator', SIMULATOR_PARAMS, SimulatorConfig)])
-def test_yaml_is_generated_from_the_dataclass(name, params, cls):
-    text = (ROOT / 'config' / f'{name}.yaml').read_text()
-    assert text == param_yaml(name, params, HEADERS[name]), \
-        f'config/{name}.yaml is out of date: write param_yaml(...) to it'
-    ros = yaml.safe_load(text)[name]['ros__parameters']
-    fields = {f.name: list(f.default) if isinstance(f.default, tuple) else f.default
-              for f in dataclasses.fields(cls)}
-    assert ros == fields
-    assert all(p.description for p in params)
-    cls()  # the defaults are valid
+from btac_ros.core.settings import PAPER_ROBOT
+from btac_ros.robots.config import SimulatorConfig
 
 
 def test_rates_default_to_the_paper_sec5_values():

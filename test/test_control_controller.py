@@ -8,7 +8,7 @@ from btac_ros.control.controller import LearningController
 from btac_ros.core.actor_critic import ActorCritic
 from btac_ros.core.tile_coding import TileCoder
 from btac_ros.core.tree_policy import BinaryTreePolicy
-from btac_ros.experiments import robot_cli
+from btac_ros.core.agents import state_point
 
 
 def fake_world(ctl, steps, start=0, rng_seed=5):
@@ -33,7 +33,7 @@ def test_state_coding_matches_btac_robot():
         for i2 in range(8):
             angles = ctl.action_angles(8 * i1 + i2)
             np.testing.assert_allclose(ctl.state_point(angles),
-                                       robot_cli.state_point((i1, i2)), atol=1e-12)
+                                       state_point((i1, i2), 8), atol=1e-12)
 
 
 def test_one_step_equals_the_core_learner():

@@ -13,6 +13,7 @@ import math
 
 from btac_ros.core import settings as paper
 from btac_ros.core.agents import ALGORITHMS, estimate_actor_mb, STATE_CODINGS, TREE_LAYOUTS
+from btac_ros.core.state_coding import AUTO_CODING, resolve_coding
 from btac_ros.core.settings import check, ConfigError, from_values, is_finite_number, \
     param_table, RobotSettings, setting
 
@@ -84,7 +85,7 @@ class LearnerConfig:
                                "'sequential' or 'factored' (one tree per joint, sec. 6)")
     state_coding: str = setting('auto', "state features: 'tiles' (Fig. 6 grids 1..7 over all "
                                         "joints), 'hashed' or 'pairs'; 'auto' = tiles for up "
-                                        'to 2 joints, else pairs')
+                                        f'to 2 joints, else {AUTO_CODING}')
     state: str = setting('commanded', "state input: 'commanded' position (sec. 5) or "
                                       "'measured' joint angles")
     gamma: float = setting(_ROBOT.gamma, _rate_doc('gamma'), live=True)
@@ -194,9 +195,7 @@ class LearnerConfig:
     @property
     def coding(self):
         """Return the state coding in use ('auto' resolved)."""
-        if self.state_coding != 'auto':
-            return self.state_coding
-        return 'tiles' if self.n_joints <= 2 else 'pairs'
+        return resolve_coding(self.state_coding, self.n_joints)
 
     @property
     def actor_mb(self):
@@ -204,7 +203,8 @@ class LearnerConfig:
         from btac_ros.core.agents import make_coder
         coder = make_coder(self.coding, self.positions)
         return estimate_actor_mb(self.algorithm, self.tree_layout, self.positions,
-                                 coder.n_features)
+                                 coder.n_features, n_active=coder.n_active,
+                                 steps=self.max_steps or None)
 
     @property
     def metres_per_pulse(self):

@@ -23,8 +23,7 @@ import numpy as np
 
 from btac_ros.control.encoder import EncoderTracker
 from btac_ros.control.safety import SafetyFilter
-from btac_ros.core.actor_critic import ActorCritic
-from btac_ros.core.agents import make_coder, make_policy
+from btac_ros.core.agents import make_agent, make_coder, state_point
 from btac_ros.core.reward import clip_reward
 
 FEATURE_CACHE = 4096  # state points whose features are kept (all 64 of 'commanded' at N = 2)
@@ -43,12 +42,9 @@ class LearningController:
         self.coder = make_coder(cfg.coding, cfg.positions)
         self._limits = tuple(zip(cfg.joint_low, cfg.joint_high, cfg.positions))
         self._features = {}
-        policy = make_policy(cfg.algorithm, cfg.tree_layout, cfg.positions,
-                             self.coder.n_features)
         self.rng = np.random.default_rng(cfg.seed)
-        self.agent = ActorCritic(policy, self.coder.n_features, gamma=cfg.gamma,
-                                 alpha_v=cfg.alpha_v, alpha_pi=cfg.alpha_pi,
-                                 lambda_v=cfg.lambda_v, lambda_pi=cfg.lambda_pi, rng=self.rng)
+        self.agent = make_agent(cfg.algorithm, cfg.tree_layout, cfg.positions,
+                                self.coder.n_features, rates=cfg, rng=self.rng)
         self.encoder = EncoderTracker(cfg.encoder_bits, cfg.max_pulses_per_step)
         self.safety = SafetyFilter(self.low, self.high, cfg.max_step_change)
         self.step_count = 0
@@ -73,11 +69,15 @@ class LearningController:
 
         i_j is the continuous position index of angle_j, clipped to [0, P_j - 1].
         """
-        return tuple((min(max((float(a) - lo) / (hi - lo) * (p - 1), 0.0), p - 1) + 0.5) / p
-                     for a, (lo, hi, p) in zip(angles, self._limits))
+        index = [min(max((float(a) - lo) / (hi - lo) * (p - 1), 0.0), p - 1)
+                 for a, (lo, hi, p) in zip(angles, self._limits)]
+        return tuple(state_point(index, self.positions).tolist())
 
     def features(self, angles):
-        """Return the sparse tile features of joint ``angles`` (cached per state point)."""
+        """Return the sparse features (idx, val) of joint ``angles`` (cached per state point).
+
+        The coder validates each new point, so the agent takes them on its trusted path.
+        """
         u = self.state_point(angles)
         x = self._features.get(u)
         if x is None:
@@ -100,15 +100,15 @@ class LearningController:
         pulses = self.encoder.update(count)
         source = self.command if self.cfg.state == 'commanded' and self.command is not None \
             else measured
-        x = self.features(source)
+        idx, val = self.features(source)
         reward = None
         if self.in_transition and pulses is not None:
             reward = clip_reward(pulses, self.cfg.reward_min, self.cfg.reward_max)
-            action = self.agent.step(reward, x)
+            action = self.agent.step_trusted(float(reward), idx, val)
             self.step_count += 1
             self.distance_pulses += pulses
         else:
-            action = self.agent.start(x)
+            action = self.agent.start_trusted(idx, val)
             self.in_transition = True
             self.fresh_starts += 1
         # Departure from the paper: with max_step_change set, the executed target may differ

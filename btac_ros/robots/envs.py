@@ -35,9 +35,9 @@ class CrawlerEnv(gym.Env):
                         does not move.
     Dynamics            The servos turn towards the targets at most ``max_speed`` rad/s
                         with at most ``max_torque`` N*m, for one control period (0.2 s = 48
-                        physics steps at 240 Hz); a jump of more than 3 positions does not
-                        finish inside one step (hidden state). PyBullet rigid-body contact
-                        with Coulomb friction.
+                        physics steps at 240 Hz on A and B, 24 at 120 Hz on C); a jump of
+                        more than 3 positions does not finish inside one step (hidden
+                        state). PyBullet rigid-body contact with Coulomb friction.
     Start               Every joint at an index drawn uniformly from 0..P-1 (``np_random``;
                         ``options={'start_index': (i1, ..., iN)}`` fixes them), the robot
                         at rest on the floor at the origin.

@@ -16,7 +16,7 @@ import sys
 import time
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
 from rclpy.task import Future
 from rclpy.qos import HistoryPolicy, QoSProfile, qos_profile_sensor_data, ReliabilityPolicy
@@ -48,7 +48,6 @@ def sim(node, executor, args):
             pub.publish(msg)
 
     def on_command(msg):
-        print("cmd", flush=True)
         state['n'] += 1
         if state['n'] == WARMUP:
             state['t0'] = time.monotonic()
@@ -60,8 +59,10 @@ def sim(node, executor, args):
         publish()
     node.create_subscription(Float64MultiArray, 'forward_position_controller/commands',
                              on_command, RELIABLE)
+    executor = executor()  # after the entities, as the nodes' runner does
+    executor.add_node(node)
     while pubs[0].get_subscription_count() == 0 or pubs[1].get_subscription_count() == 0:
-        executor.spin_once(timeout_sec=0.05)
+        time.sleep(0.05)
     time.sleep(0.5)
     while not done.done():
         publish()  # again if the first one went before the learner's reader matched
@@ -79,7 +80,6 @@ def learner(node, executor, args):
         state['stamp'] = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
 
     def on_enc(msg):
-        print("enc", state, flush=True)
         if state['stamp'] is None:
             return
         cmd.layout.dim[0].label = f'lockstep:{state["stamp"]}'
@@ -90,7 +90,11 @@ def learner(node, executor, args):
     node.create_subscription(Int32, 'wheel_encoder', on_enc, qos_profile_sensor_data)
     node.create_subscription(Clock, '/clock', lambda msg: None,
                              QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
-    executor.spin()
+    executor = executor()
+    executor.add_node(node)
+    forever = Future()
+    while True:  # in steps, as the nodes' runner spins
+        executor.spin_until_future_complete(forever, timeout_sec=1.0)
 
 
 def main(argv=None):
@@ -98,11 +102,12 @@ def main(argv=None):
     parser.add_argument('--role', choices=('sim', 'learner'), required=True)
     parser.add_argument('--rounds', type=int, default=3000)
     parser.add_argument('--joints', type=int, default=2)
+    parser.add_argument('--executor', choices=('events', 'single'), default='events')
     args = parser.parse_args(argv)
     rclpy.init(args=[])
     node = rclpy.create_node(f'pingpong_{args.role}')
-    executor = EventsExecutor()
-    executor.add_node(node)
+    executor = (lambda: EventsExecutor()) if args.executor == 'events' \
+        else (lambda: SingleThreadedExecutor())
     try:
         (sim if args.role == 'sim' else learner)(node, executor, args)
     except (KeyboardInterrupt, ExternalShutdownException):

@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from btac_ros.core.actor_critic import accumulate_actor_trace, ActorCritic
-from btac_ros.core.softmax_policy import SoftmaxPolicy
+from btac_ros.core.nd_tree_policy import NdTreePolicy
+from btac_ros.core.softmax_policy import FactoredSoftmaxPolicy, SoftmaxPolicy
 from btac_ros.core.tile_coding import TileCoder
 from btac_ros.core.tree_policy import BinaryTreePolicy
 from btac_ros.puddle.env import PuddleWorldEnv
@@ -265,3 +266,61 @@ def test_reused_feature_buffers_do_not_leak_into_the_update():
     a, b = run(True), run(False)
     np.testing.assert_array_equal(a['w'], b['w'])
     np.testing.assert_array_equal(a['theta'], b['theta'])
+
+
+def _trusted_vs_checked(make_policy, coder, steps=200):
+    """Run the same learner with step() and with step_trusted(); return both states."""
+    out = []
+    for trusted in (False, True):
+        ac = ActorCritic(make_policy(), coder.n_features, gamma=0.9, alpha_pi=0.1, rng=7)
+        rng = np.random.default_rng(1)
+        x = coder.active(rng.random(coder.n_dims))
+        actions = [ac.start_trusted(*x) if trusted else ac.start(x)]
+        for t in range(steps):
+            x = coder.active(rng.random(coder.n_dims))
+            r = float(rng.normal())
+            end = t % 70 == 69
+            actions.append(ac.step_trusted(r, *x, terminated=end) if trusted
+                           else ac.step(r, x, terminated=end))
+            if end:
+                actions.append(ac.start_trusted(*x) if trusted else ac.start(x))
+        out.append((actions, ac.state_dict()))
+    return out
+
+
+@pytest.mark.parametrize('name', ['btac-2', 'flat-2', 'flat-factored-3', 'sparse-3'])
+def test_trusted_steps_equal_checked_steps(name):
+    n_dims = int(name[-1])
+    coder = TileCoder(grids=(1, 2, 3, 4), low=(0.0,) * n_dims, high=(1.0,) * n_dims)
+    nf = coder.n_features
+    make = {'btac-2': lambda: BinaryTreePolicy.grid((8, 8), nf),
+            'flat-2': lambda: SoftmaxPolicy(64, nf),
+            'flat-factored-3': lambda: FactoredSoftmaxPolicy((8, 8, 8), nf),
+            'sparse-3': lambda: NdTreePolicy((8, 8, 8), nf)}[name]
+    (a1, s1), (a2, s2) = _trusted_vs_checked(make, coder)
+    assert a1 == a2 and len(set(a1)) > 10
+    assert s1.keys() == s2.keys()
+    for k in s1:
+        np.testing.assert_array_equal(s1[k], s2[k])
+
+
+def test_sparse_state_dict_round_trip_and_bad_input():
+    ac = ActorCritic(NdTreePolicy((8,) * 8, 3), 3, rng=0)
+    x = (np.array([0, 2]), np.array([0.5, 0.5]))
+    ac.start(x)
+    for _ in range(20):
+        ac.step(1.0, x)
+    state = ac.state_dict()
+    assert set(state) == {'w', 'theta_nodes', 'theta_features', 'theta'}
+    assert state['theta'].size == ac.policy.store.n_entries > 0
+    other = ActorCritic(NdTreePolicy((8,) * 8, 3), 3, rng=1)
+    other.load_state_dict(state)
+    np.testing.assert_array_equal(other.state_dict()['theta'], state['theta'])
+    np.testing.assert_array_equal(other.critic.w, ac.critic.w)
+    a = ac.policy.sample(x, np.random.default_rng(4))
+    b = other.policy.sample(x, np.random.default_rng(4))
+    assert a[0] == b[0]
+    with pytest.raises(ValueError, match="'theta_features'"):
+        other.load_state_dict({k: v for k, v in state.items() if k != 'theta_features'})
+    with pytest.raises(ValueError, match='theta'):
+        other.load_state_dict({**state, 'theta_features': state['theta_features'] + 3})

@@ -75,7 +75,7 @@ def test_make_agent_uses_the_rates():
 
 @pytest.mark.parametrize('algorithm, layout, shape', [
     ('flat', 'alternating', (8, 8)), ('flat-factored', 'alternating', (3, 8, 5)),
-    ('btac', 'alternating', (8, 8)), ('btac', 'factored', (8, 8, 8))])
+    ('btac', 'alternating', (8, 8)), ('btac', 'factored', (4, 8, 8))])
 def test_dense_estimates_cover_the_arrays(algorithm, layout, shape):
     nf = 140
     ac = ActorCritic(make_policy(algorithm, layout, shape, nf), nf)

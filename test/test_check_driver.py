@@ -105,6 +105,17 @@ def test_options_reach_the_probe_unchanged_through_json():
     assert not config.has_limits
 
 
+def test_options_are_parsed_without_rclpy():
+    code = ('import sys; from btac_ros import cli; '
+            "from btac_ros.experiments import check_driver as cd; "
+            "cd.config_from_args(cli.build_parser(['check-driver']).parse_args("
+            "['check-driver', '--joints', 'a,b,c', '--limits=-1:1', '--move'])); "
+            "print('rclpy' in sys.modules)")
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                         timeout=60)
+    assert out.returncode == 0 and out.stdout.strip() == 'False', out.stderr
+
+
 def test_format_table_reports_failures():
     text = dc.format_table([dc.Check('a', True, 'fine'), dc.Check('b', False, 'broken'),
                             dc.Check('c', None, 'skipped: x')])

@@ -1,5 +1,6 @@
 """The bag writer without ROS: format, chunk policy, QoS, bounded queue, recovery of a cut bag."""
 import threading
+import time
 
 import pytest
 import yaml
@@ -143,8 +144,12 @@ def test_recording_never_blocks_a_full_queue_drops_and_counts():
     writer = BlockingWriter()
     rec = bag.Recording(writer, queue_size=5)
     rec.add_topic('/x', FLOAT64)
-    results = [rec.put('/x', i, b'') for i in range(50)]  # the writer is stuck
-    assert results.count(False) == rec.dropped and 40 <= rec.dropped <= 46
+    rec.put('/x', 0, b'')
+    deadline = time.monotonic() + 5
+    while rec._items and time.monotonic() < deadline:  # the writer takes it, then sticks
+        time.sleep(0.01)
+    results = [rec.put('/x', i, b'') for i in range(1, 50)]
+    assert results == [True] * 5 + [False] * 44 and rec.dropped == 44
     writer.release.set()
     assert rec.close() == {'/x': 50 - rec.dropped}
 

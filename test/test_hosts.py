@@ -135,3 +135,42 @@ def test_netem_reason_or_qdisc():
                               'dev', net.dev['robot']], capture_output=True, text=True).stdout
         assert 'netem' in out and 'delay 20' in out
         net.clear_netem()
+
+
+def test_relay_namespace_between_the_hosts_passes_frames_with_loss():
+    with hosts.TwoHosts(relay=True) as net:
+        assert len(hosts.our_namespaces()) == 3 and net.middle in hosts.our_namespaces()
+        for role in net.ROLES:  # each host still sees only lo and its own end
+            assert {x['ifname'] for x in ip_json(net.ns[role], 'link', 'show')} == {
+                'lo', net.dev[role]}
+        net.impair(loss=1.0)
+        rx0 = net.packets('learner')[0]
+        send = [sys.executable, '-c', 'import socket; s = socket.socket(socket.AF_INET, '
+                'socket.SOCK_DGRAM); [s.sendto(b"x", ("10.213.0.2", 7411)) for _ in range(20)]']
+        subprocess.run(net.argv(send, 'robot'), check=True)
+        # None of the 20 datagrams (nor their ARP) arrive; the middle's own IPv6 chatter may.
+        assert net.packets('learner')[0] - rx0 < 20
+        net.impair()
+        recv = subprocess.Popen(net.argv([sys.executable, '-c', UDP_ECHO,
+                                          hosts.ADDRESSES['learner']], 'learner'),
+                                stdout=subprocess.PIPE, text=True)
+        try:
+            assert recv.stdout.readline().strip() == 'ready'
+            subprocess.run(net.argv(send, 'robot'), check=True)
+            assert recv.stdout.readline().split() == ['x', hosts.ADDRESSES['robot']]
+        finally:
+            recv.kill()
+            recv.wait()
+
+
+def test_relayed_udp_frames_lose_their_partial_checksum():
+    import struct
+    ip = struct.pack('!BBHHHBBH4s4s', 0x45, 0, 28 + 4, 0, 0, 64, 17, 0, bytes(4), bytes(4))
+    udp = struct.pack('!HHHH', 7400, 7411, 12, 0xBEEF) + b'data'
+    frame = bytes(12) + b'\x08\x00' + ip + udp
+    out = hosts._no_udp_checksum(frame)
+    assert len(out) == len(frame) and out[40:42] == b'\0\0' and out[:40] == frame[:40]
+    fragment = frame[:20] + b'\x00\x10' + frame[22:]  # fragment offset != 0: no UDP header
+    assert hosts._no_udp_checksum(fragment) == fragment
+    arp = bytes(12) + b'\x08\x06' + bytes(28)
+    assert hosts._no_udp_checksum(arp) == arp

@@ -56,10 +56,18 @@ def test_bag_of_a_graph_run_has_topics_types_and_counts(run500):
     assert len(set(tags)) == STEPS + 1
     assert len(commands) == STEPS + 1 + counters['resent_commands'] \
         + counters.get('held_periods', 0)
-    # Every step's observation (plus re-publications) is in the bag, with its /clock.
-    n_obs = len(topics['/joint_states'][1])
-    assert n_obs >= STEPS and len(topics['/clock'][1]) >= STEPS
-    assert len(topics['/wheel_encoder'][1]) >= STEPS
+    # The simulator's observations: from the one the recorder first got (discovery of the
+    # simulator may lag the learner's on a loaded machine) to the last, none is missing,
+    # each is stamped one control period after the one before, the last after STEPS + 1
+    # commands advanced the simulation.
+    period_ns = round(0.2e9)
+    for topic, stamp in (('/joint_states', lambda m: m.header.stamp),
+                         ('/clock', lambda m: m.clock)):
+        ns = sorted({stamp(m).sec * 10**9 + stamp(m).nanosec for _, m in topics[topic][1]})
+        assert len(ns) > STEPS / 2, topic
+        assert ns[-1] == (STEPS + 1) * period_ns, topic
+        assert np.all(np.diff(ns) == period_ns), topic
+    assert len(topics['/wheel_encoder'][1]) > STEPS / 2
     assert any(s.name.startswith('learner') for _, d in topics['/diagnostics'][1]
                for s in d.status)
 

@@ -180,10 +180,10 @@ FAULTS = {
 def faults(tmp_path_factory):
     """Start the driver once per fault, all at once; return {fault: (status, output)}."""
     log_dir = tmp_path_factory.mktemp('faults')
-    procs = {name: subprocess.Popen(node_argv('servo_driver_node', **{'hardware': 'mock', **params}),
-                                    env=child_env(fresh_domain(), log_dir), text=True,
-                                    stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
-             for name, (params, _) in FAULTS.items()}
+    procs = {name: subprocess.Popen(
+        node_argv('servo_driver_node', **{'hardware': 'mock', **params}),
+        env=child_env(fresh_domain(), log_dir), text=True, stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT) for name, (params, _) in FAULTS.items()}
     results = {}
     try:
         for name, proc in procs.items():
@@ -240,6 +240,15 @@ def test_learner_and_check_driver_against_the_mock_driver(graph, tmp_path):
     wait_for(lambda: learner.poll() is not None, 60, probe.g.spin, 'the learner to finish')
     assert learner.returncode == 0, kids.log('learner')
     probe.g.spin_for(0.3)
+    # Under load the driver may still be writing the last commands.
+    try:
+        wait_for(lambda: len(read_log(log)) - seen >= 8 * len(probe.commands), 10, probe.g.spin,
+                 'a register write for every learner command')
+    except AssertionError:
+        rows = read_log(log)[seen:]
+        print('DEBUG', [blocks((0, 1), c)[2:4] + blocks((0, 1), c)[6:8] for c in probe.commands])
+        print('DEBUG', [rows[i:i + 8][2:4] + rows[i:i + 8][6:8] for i in range(0, len(rows), 8)])
+        raise
     rows = read_log(log)[seen:]
     # Each command the learner sent is one write of both joints' LEDn registers, in order.
     assert len(probe.commands) >= steps - 1, probe.commands

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from btac_ros.core.softmax_policy import SoftmaxPolicy
+from btac_ros.core.softmax_policy import FactoredSoftmaxPolicy, SoftmaxPolicy
 
 
 def test_probabilities_follow_eq_10():
@@ -114,3 +114,74 @@ def test_bad_features(x):
 def test_bad_action(a):
     with pytest.raises(ValueError, match='action'):
         SoftmaxPolicy(3, 2).eligibility(np.ones(2), a)
+
+
+def _factored(shape=(3, 4, 2), seed=0):
+    p = FactoredSoftmaxPolicy(shape, 3)
+    rng = np.random.default_rng(seed)
+    p.theta[:] = rng.normal(size=p.theta.shape)
+    return p, rng.normal(size=3)
+
+
+def test_flat_factored_is_the_product_of_per_joint_softmaxes():
+    p, x = _factored()
+    assert p.theta.shape == (9, 3) and p.offsets == (0, 3, 7)
+    per_joint = []
+    for o, n in zip(p.offsets, p.shape):
+        joint = SoftmaxPolicy(n, 3)
+        joint.theta[:] = p.theta[o:o + n]
+        per_joint.append(joint.probs(x))
+    expected = np.multiply.outer(np.multiply.outer(*per_joint[:2]), per_joint[2]).ravel()
+    np.testing.assert_allclose(p.probs(x), expected, rtol=1e-13)
+    assert p.probs(x).sum() == pytest.approx(1.0)
+    np.testing.assert_allclose([math.exp(p.log_prob(x, a)) for a in range(24)], expected,
+                               rtol=1e-12)
+
+
+def test_flat_factored_eligibility_is_the_gradient_of_log_pi():
+    p, x = _factored(seed=1)
+    h = 1e-6
+    for a in (0, 17, 23):
+        rows, coef = p.eligibility(x, a)
+        analytic = np.zeros_like(p.theta)
+        analytic[rows] = np.outer(coef, x)
+        numeric = np.zeros_like(p.theta)
+        for j, i in np.ndindex(p.theta.shape):
+            old = p.theta[j, i]
+            p.theta[j, i] = old + h
+            up = p.log_prob(x, a)
+            p.theta[j, i] = old - h
+            down = p.log_prob(x, a)
+            p.theta[j, i] = old
+            numeric[j, i] = (up - down) / (2 * h)
+        np.testing.assert_allclose(analytic, numeric, atol=1e-7)
+
+
+def test_flat_factored_sampling_frequencies_and_draws():
+    p, x = _factored(seed=2)
+    pi = p.probs(x)
+    rng = np.random.default_rng(5)
+    n = 8000
+    draws = [p.sample(x, rng) for _ in range(n)]
+    counts = np.bincount([d[0] for d in draws], minlength=24)
+    chi2 = ((counts - n * pi) ** 2 / (n * pi)).sum()
+    assert chi2 < 23 + 5 * math.sqrt(46), chi2
+    a, rows, coef = draws[0]
+    np.testing.assert_allclose(coef, p.eligibility(x, a)[1])
+
+    class Uniforms:
+        def __init__(self):
+            self.u = [0.0, 0.99, 0.5]
+
+        def random(self):
+            return self.u.pop(0)
+
+    q = FactoredSoftmaxPolicy((3, 1, 4), 1)
+    # theta = 0: joint 0 -> 0 (u = 0); joint 1 has one value (no draw); joint 2 -> 3 (0.99).
+    assert q.sample_sparse(np.array([0]), np.array([1.0]), Uniforms())[0] == 3
+
+
+@pytest.mark.parametrize('shape', [(1,), (2, 0), (2.5, 2)])
+def test_flat_factored_bad_shape(shape):
+    with pytest.raises(ValueError, match='shape'):
+        FactoredSoftmaxPolicy(shape, 2)

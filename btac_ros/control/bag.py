@@ -13,10 +13,10 @@ to the operating system) when it holds ``chunk_bytes`` or its first message is
 chunk (at most ``flush_interval`` s of messages are lost) but has no summary, footer or
 ``metadata.yaml``; :func:`recover` keeps every complete chunk and rewrites the bag whole.
 """
+import collections
 from dataclasses import dataclass
 import os
 import pathlib
-import queue
 import shutil
 import struct
 import threading
@@ -200,53 +200,59 @@ class BagWriter:
 
 
 class Recording:
-    """A bag written by one thread from a bounded queue; ``put`` never blocks."""
+    """A bag written by one thread from a bounded queue; ``put`` never blocks.
 
-    def __init__(self, writer, queue_size):
+    The queue is a deque that the writer thread empties every ``poll`` s, so a message
+    costs the receiving thread one append (no lock hand-over, no wake-up per message).
+    """
+
+    def __init__(self, writer, queue_size, poll=0.02):
         self.writer = writer
-        self.queue = queue.Queue(maxsize=queue_size)
+        self.queue_size = int(queue_size)
+        self.poll = float(poll)
         self.dropped = 0
         self.error = None
+        self._items = collections.deque()
+        self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name='bag-writer', daemon=True)
         self._thread.start()
 
     def add_topic(self, topic, msgtype, offered=(), msgdef=None, rihs01=None):
         """Queue a new topic; it is added before any message of it that is put later."""
-        self._put(('topic', topic, msgtype, tuple(offered), msgdef, rihs01))
+        self._items.append(('topic', topic, msgtype, tuple(offered), msgdef, rihs01))
 
     def put(self, topic, timestamp_ns, data):
         """Queue a message; return False (and count it) when the queue is full."""
-        return self._put(('msg', topic, timestamp_ns, data))
-
-    def _put(self, item):
-        try:
-            self.queue.put_nowait(item)
-            return True
-        except queue.Full:
+        if len(self._items) >= self.queue_size:
             self.dropped += 1
             return False
+        self._items.append(('msg', topic, timestamp_ns, data))
+        return True
 
-    def _run(self):
-        poll = min(0.1, self.writer.flush_interval / 2)
-        while True:
+    def _drain(self):
+        items, writer = self._items, self.writer
+        while items:
+            item = items.popleft()
             try:
-                item = self.queue.get(timeout=poll)
-            except queue.Empty:
-                item = None
-            if item is not None and item[0] == 'stop':
-                return
-            try:
-                if item is not None and item[0] == 'msg':
-                    self.writer.write(*item[1:])
-                elif item is not None:
-                    self.writer.add_topic(*item[1:])
-                self.writer.flush_due()
+                if item[0] == 'msg':
+                    writer.write(item[1], item[2], item[3])
+                else:
+                    writer.add_topic(*item[1:])
             except Exception as exc:  # noqa: BLE001 - reported by close(); keep draining
                 self.error = exc
 
+    def _run(self):
+        while not self._stop.wait(self.poll):
+            self._drain()
+            try:
+                self.writer.flush_due()
+            except Exception as exc:  # noqa: BLE001 - reported by close()
+                self.error = exc
+        self._drain()
+
     def close(self):
         """Write what is queued, then close the bag; return the message counts per topic."""
-        self.queue.put(('stop',))
+        self._stop.set()
         self._thread.join()
         self.writer.close()
         if self.error is not None:

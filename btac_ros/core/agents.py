@@ -4,9 +4,10 @@ Algorithms (``ALGORITHMS``):
 
 * ``'btac'``: the binary-tree actor (sec. 3.2-3.3) over the grid of joint targets, in one of
   ``TREE_LAYOUTS`` ('alternating' is sec. 5's; 'sequential'; 'factored' is sec. 6's
-  independent per-joint trees). Small trees (at most ``DENSE_TREE_MAX_ENTRIES`` parameters)
-  are the dense ``BinaryTreePolicy`` of the 2-joint experiments; larger ones the implicit
-  ``NdTreePolicy`` with a sparse node store;
+  independent per-joint trees). Small trees (``is_dense_tree``: at most
+  ``DENSE_TREE_MAX_ENTRIES`` parameters and ``DENSE_TREE_MAX_ACTIONS`` actions) are the dense
+  ``BinaryTreePolicy`` of the 2-joint experiments; larger ones the implicit ``NdTreePolicy``
+  with a sparse node store;
 * ``'flat'``: the flat Boltzmann actor over all prod(P) joint actions (sec. 3.5, eq. 10);
 * ``'flat-factored'``: one Boltzmann actor per joint, pi the product (not in the paper).
 
@@ -31,7 +32,9 @@ __all__ = ['ALGORITHMS', 'TREE_LAYOUTS', 'STATE_CODINGS', 'make_policy', 'make_a
            'make_coder', 'state_point', 'estimate_actor_mb', 'check_actor_memory']
 
 DENSE_TREE_MAX_ENTRIES = 1 << 16
-"""Trees with at most this many theta entries (nodes x features) are dense arrays."""
+"""Trees with at most this many theta entries (nodes x features) are dense arrays..."""
+DENSE_TREE_MAX_ACTIONS = 1 << 12
+"""... and at most this many actions (BinaryTreePolicy keeps path tables per action)."""
 BYTES_PER_SPARSE_ENTRY = 140
 """Upper estimate of a sparse entry's bytes: dict slot and int objects (~110), theta, trace."""
 _DENSE_ARRAYS = 3  # theta, e_pi and the update's scratch array, float64 each
@@ -51,7 +54,8 @@ def _tree_nodes(layout, shape):
 
 def is_dense_tree(layout, shape, n_features):
     """Return True when 'btac' over ``shape`` uses the dense ``BinaryTreePolicy``."""
-    return _tree_nodes(layout, shape) * n_features <= DENSE_TREE_MAX_ENTRIES
+    return _tree_nodes(layout, shape) * n_features <= DENSE_TREE_MAX_ENTRIES \
+        and math.prod(shape) <= DENSE_TREE_MAX_ACTIONS
 
 
 def make_policy(algorithm, layout, shape, n_features, *, prune_tol=PRUNE_TOL):
@@ -79,8 +83,8 @@ def estimate_actor_mb(algorithm, layout, shape, n_features, *, n_active=None, st
 
     Dense actors: rows x n_features x 3 float64 arrays (theta, e_pi, scratch), rows = prod(P)
     ('flat'), sum(P) ('flat-factored') or the tree's nodes ('btac', small trees; plus the
-    BinaryTreePolicy path tables, prod(P) x depth x 17 bytes). Sparse trees grow with the run:
-    at most ``steps`` x depth x ``n_active`` entries (capped at nodes x n_features) of
+    BinaryTreePolicy path tables, prod(P) x (depth x 17 + 8) bytes). Sparse trees grow with
+    the run: at most ``steps`` x depth x ``n_active`` entries (capped at nodes x n_features) of
     BYTES_PER_SPARSE_ENTRY each; ``n_active`` is the coder's (default n_features, an upper
     bound: pass the coder's), ``steps`` the run length (default sec. 5's 3000).
     """
@@ -95,7 +99,8 @@ def estimate_actor_mb(algorithm, layout, shape, n_features, *, n_active=None, st
     depths = [(n - 1).bit_length() for n in shape]
     if is_dense_tree(layout, shape, n_features):
         depth = sum(depths)
-        return (nodes * n_features * _DENSE_ARRAYS * 8 + math.prod(shape) * depth * 17) / 1e6
+        tables = math.prod(shape) * (depth * 17 + 8)   # path nodes, y, mask; path_len
+        return (nodes * n_features * _DENSE_ARRAYS * 8 + tables) / 1e6
     n_active = n_features if n_active is None else check_positive_int(n_active, 'n_active')
     steps = PAPER_TASK.steps if steps is None else check_positive_int(steps, 'steps')
     entries = min(nodes * n_features, steps * sum(depths) * min(n_active, n_features))

@@ -82,7 +82,7 @@ class NdTreePolicy:
             else 2 << self.depth
         if top * self.n_features >= 1 << 62:
             raise ValueError(f'a tree over {self.shape} with {self.n_features} features has '
-                             f'node ids beyond the store\'s 2^62 keys')
+                             f'node ids beyond the 2^62 keys of the store')
 
     # The implicit trees.
     def _joint(self, t, size):
@@ -137,7 +137,8 @@ class NdTreePolicy:
 
         Returns (action, rows, coef): rows = the visited node ids j, coef = y_j - f_j (eq. 9).
         f_j = sigmoid(theta_j . x) with theta_j . x computed as ``BinaryTreePolicy`` does
-        (gathered values, then ``dot``), so both give the same bits.
+        (gathered values, then ``dot``), so both give the same bits. The path's slots go to
+        the store (``hint``), which saves looking them up again in ``accumulate``.
         """
         nf = self.n_features
         get = self.store.slot_of.get
@@ -148,11 +149,14 @@ class NdTreePolicy:
         if self.layout == 'factored':
             n = self.n_dims
             action = 0
+            walk = []
             for d, size, stride, depth in self.trees:
                 lo, key = 0, 1
                 for u in rng.random(depth).tolist():
                     base = (key * n + d) * nf
-                    f_j = sigmoid(theta[[get(base + i, 0) for i in idx_list]].dot(val))
+                    slots = [get(base + i, 0) for i in idx_list]
+                    walk += slots
+                    f_j = sigmoid(theta[slots].dot(val)) if any(slots) else 0.5
                     y_j = 1 if u < f_j else 0
                     rows.append(key * n + d)
                     coef.append(y_j - f_j)
@@ -162,18 +166,24 @@ class NdTreePolicy:
                         break
                     key = 2 * key + 1 - y_j
                 action += lo * stride
-            return action, np.array(rows, dtype=np.int64), np.array(coef)
+            rows = np.array(rows, dtype=np.int64)
+            self.store.hint(rows, walk)
+            return action, rows, np.array(coef)
         lo = [0] * self.n_dims
         size = list(self.shape)
         key, t, left = 1, 0, self._n_split
         alternating = self.layout == 'alternating'
         n = self.n_dims
+        walk = []
         for u in rng.random(self.depth).tolist():
             d = t % n if alternating else 0
             while size[d] == 1:
                 d = (d + 1) % n
             base = key * nf
-            f_j = sigmoid(theta[[get(base + i, 0) for i in idx_list]].dot(val))
+            slots = [get(base + i, 0) for i in idx_list]
+            walk += slots
+            # A node without entries has theta_j . x = 0: f_j = sigmoid(0) = 0.5 exactly.
+            f_j = sigmoid(theta[slots].dot(val)) if any(slots) else 0.5
             y_j = 1 if u < f_j else 0
             rows.append(key)
             coef.append(y_j - f_j)
@@ -190,7 +200,9 @@ class NdTreePolicy:
             key = 2 * key + 1 - y_j
             t += 1
         action = sum(c * s for c, s in zip(lo, self.strides))
-        return action, np.array(rows, dtype=np.int64), np.array(coef)
+        rows = np.array(rows, dtype=np.int64)
+        self.store.hint(rows, walk)
+        return action, rows, np.array(coef)
 
     def sample(self, x, rng=None):
         """Return (action, rows, coef): a sampled action and its eligibility (eq. 9)."""

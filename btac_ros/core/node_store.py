@@ -32,9 +32,9 @@ O(depth x n_active + live traces).
 Departure from the paper (pruning): a trace decays as (gamma lambda)^t but only reaches 0 at
 underflow (about 3500 steps at gamma lambda = 0.81), so the live traces would be every entry
 touched in that time. Every ``PRUNE_EVERY`` steps traces with |e_pi| <= prune_tol * (largest
-|coef_j| x max_i |x_i| so far) are set to 0: those of ``revived``, and those of the older half of the
-window, which is then cut off (its live traces join ``revived``; skipped while more than half
-of them are live). With the default 1e-12 an entry stays live about
+|coef_j| x max_i |x_i| so far) are set to 0: those of ``revived``, and those of the older half
+of the window, which is then cut off (its live traces join ``revived``; skipped while more
+than half of them are live). With the default 1e-12 an entry stays live about
 ln(1e-12) / ln(gamma lambda) steps after its last increment (131 at 0.81). This changes theta
 in the last bits only, but it does change it: ``prune_tol = 0`` drops only traces that are
 exactly 0 (they contribute nothing) and is exact.
@@ -68,6 +68,7 @@ class SparseNodeStore:
         self.revived = np.zeros(0, dtype=np.int64)
         self._peak = 0.0                      # largest |coef_j| * max |x_i| so far
         self._decays = 0
+        self._hint = (None, None)
 
     # Reading theta.
     def slots(self, node, idx_list):
@@ -91,14 +92,21 @@ class SparseNodeStore:
         return self.n_slots - self.w0 + self.revived.size
 
     # The trace rules (sec. 3.3 steps (6) and (7)).
-    def _create(self, keys, slots):
-        """Give a new slot at the end to every key whose slot is 0 (absent)."""
-        n = self.n_slots
+    def _fill(self, slots, rows, idx):
+        """Replace the 0 (absent) slots by the entries' slots, creating them at the end."""
+        nf = self.n_features
+        row_list, idx_list = rows.tolist(), idx.tolist()
+        na = len(idx_list)
         slot_of = self.slot_of
+        n = self.n_slots
         for j, s in enumerate(slots):
-            if s == 0:
-                slot_of[keys[j]] = slots[j] = n
-                n += 1
+            if not s:
+                key = row_list[j // na] * nf + idx_list[j % na]
+                s = slot_of.get(key, 0)
+                if not s:
+                    slot_of[key] = s = n
+                    n += 1
+                slots[j] = s
         if n > self.theta.size:
             size = max(2 * self.theta.size, n)
             for name in ('theta', 'e_pi'):
@@ -108,6 +116,10 @@ class SparseNodeStore:
                 setattr(self, name, new)
         self.n_slots = n
 
+    def hint(self, rows, slots):
+        """Remember the slots (row-major over rows x idx) a walk looked up for ``rows``."""
+        self._hint = (rows, slots)
+
     def accumulate(self, rows, coef, idx, val):
         """Sec. 3.3 step (6) with eq. (9): e_pi_ji <- coef_j x_i + e_pi_ji, creating entries.
 
@@ -115,12 +127,15 @@ class SparseNodeStore:
         are distinct and idx strictly increasing, so every entry is touched once.
         """
         nf = self.n_features
-        idx_list = idx.tolist()
-        keys = [r * nf + i for r in rows.tolist() for i in idx_list]
-        get = self.slot_of.get
-        slots = [get(k, 0) for k in keys]
+        hinted, slots = self._hint
+        self._hint = (None, None)
+        if hinted is not rows:
+            idx_list = idx.tolist()
+            get = self.slot_of.get
+            slots = [get(r * nf + i, 0) for r in rows.tolist() for i in idx_list]
         if 0 in slots:
-            self._create(keys, slots)
+            # Slots are never reassigned: only the absent entries of a hint can be stale.
+            self._fill(slots, rows, idx)
         s = np.array(slots, dtype=np.int64)
         old = s[s < self.w0]
         if old.size:
@@ -154,7 +169,9 @@ class SparseNodeStore:
         """Zero the traces at or below the threshold; cut the window (departure, module doc)."""
         threshold = self.prune_tol * self._peak
         e = self.e_pi
-        r = np.unique(self.revived)
+        # ``revived`` may list a slot twice (its trace was exactly 0 once); the fancy-indexed
+        # updates then still apply once, and the copies go when the trace dies.
+        r = self.revived
         dead = np.abs(e[r]) <= threshold
         e[r[dead]] = 0.0
         r = r[~dead]

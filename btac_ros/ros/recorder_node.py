@@ -74,6 +74,7 @@ class RecorderNode:
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         node.create_timer(cfg.discovery_period, self._on_timer, clock=steady)
         node.create_timer(MATCH_PERIOD, self._on_match_timer, clock=steady)
+        self._cpu0 = time.process_time()
         self.log.info(f'{READY} {cfg.out}: {len(self.types)} topics subscribed, '
                       f'{len(self.pending)} waiting for a publisher')
 
@@ -142,7 +143,8 @@ class RecorderNode:
         """Write what is queued, close the bag (summary, metadata.yaml), log the counts."""
         counts = self.recording.close()
         self.log.info(f'bag closed: {sum(counts.values())} messages on {len(counts)} topics '
-                      f'in {self.cfg.out}; {self.recording.dropped} dropped')
+                      f'in {self.cfg.out}; {self.recording.dropped} dropped; CPU '
+                      f'{time.process_time() - self._cpu0:.3f} s since start-up')
 
 
 def make(node, cfg):

@@ -5,7 +5,7 @@
      corner a hip servo turns a short bracket (coxa) about the vertical axis, so the leg swings
      fore and aft (positive = foot forward), and a knee servo at the bracket's end turns the
      leg about the fore-aft axis (positive = foot up). Each leg ends in a rubber ball foot
-     (friction 1.0), 5 cm out from the hip axis. At knee angle 0 the foot just touches the
+     (friction 1.0), 6.5 cm out from the hip axis. At knee angle 0 the foot just touches the
      floor while the body rests on its skids: a knee below 0 presses the foot down and takes
      weight off the skids, a knee above 0 lifts it clear. A foot pressed down while its hip
      swings back pushes the body forward; lifted feet swing forward freely.
@@ -18,8 +18,8 @@
 
   <link name="body">
     <contact><lateral_friction value="0.15"/></contact>
-    <inertial><mass value="0.4"/>
-      <inertia ixx="0.000363333" iyy="0.00078" izz="0.00108333" ixy="0" ixz="0" iyz="0"/></inertial>
+    <inertial><mass value="0.25"/>
+      <inertia ixx="0.000227083" iyy="0.0004875" izz="0.000677083" ixy="0" ixz="0" iyz="0"/></inertial>
     <visual><geometry><box size="0.15 0.1 0.03"/></geometry><material name="grey"/></visual>
     <collision><origin xyz="0.06 0.035 -0.019"/><geometry><sphere radius="0.004"/></geometry></collision>
     <collision><origin xyz="0.06 -0.035 -0.019"/><geometry><sphere radius="0.004"/></geometry></collision>
@@ -34,11 +34,11 @@
   </link>
   <link name="fl_leg">
     <contact><lateral_friction value="1"/></contact>
-    <inertial><origin xyz="0 0.015 -0.0075"/><mass value="0.015"/>
-      <inertia ixx="1.50625e-06" iyy="1.50625e-06" izz="1e-6" ixy="0" ixz="0" iyz="0"/></inertial>
-    <visual><origin xyz="0 0.015 -0.0075" rpy="-0.463648 0 0"/><geometry><box size="0.008 0.033541 0.006"/></geometry><material name="blue"/></visual>
-    <visual><origin xyz="0 0.03 -0.015"/><geometry><sphere radius="0.008"/></geometry><material name="black"/></visual>
-    <collision><origin xyz="0 0.03 -0.015"/><geometry><sphere radius="0.008"/></geometry></collision>
+    <inertial><origin xyz="0 0.0225 -0.0075"/><mass value="0.015"/>
+      <inertia ixx="2.9125e-06" iyy="2.9125e-06" izz="1e-6" ixy="0" ixz="0" iyz="0"/></inertial>
+    <visual><origin xyz="0 0.0225 -0.0075" rpy="-0.321751 0 0"/><geometry><box size="0.008 0.0474342 0.006"/></geometry><material name="blue"/></visual>
+    <visual><origin xyz="0 0.045 -0.015"/><geometry><sphere radius="0.008"/></geometry><material name="black"/></visual>
+    <collision><origin xyz="0 0.045 -0.015"/><geometry><sphere radius="0.008"/></geometry></collision>
   </link>
   <!-- fl hip: yaw of the leg; positive = foot forward. -->
   <joint name="fl_hip" type="revolute">
@@ -60,11 +60,11 @@
   </link>
   <link name="fr_leg">
     <contact><lateral_friction value="1"/></contact>
-    <inertial><origin xyz="0 -0.015 -0.0075"/><mass value="0.015"/>
-      <inertia ixx="1.50625e-06" iyy="1.50625e-06" izz="1e-6" ixy="0" ixz="0" iyz="0"/></inertial>
-    <visual><origin xyz="0 -0.015 -0.0075" rpy="0.463648 0 0"/><geometry><box size="0.008 0.033541 0.006"/></geometry><material name="blue"/></visual>
-    <visual><origin xyz="0 -0.03 -0.015"/><geometry><sphere radius="0.008"/></geometry><material name="black"/></visual>
-    <collision><origin xyz="0 -0.03 -0.015"/><geometry><sphere radius="0.008"/></geometry></collision>
+    <inertial><origin xyz="0 -0.0225 -0.0075"/><mass value="0.015"/>
+      <inertia ixx="2.9125e-06" iyy="2.9125e-06" izz="1e-6" ixy="0" ixz="0" iyz="0"/></inertial>
+    <visual><origin xyz="0 -0.0225 -0.0075" rpy="0.321751 0 0"/><geometry><box size="0.008 0.0474342 0.006"/></geometry><material name="blue"/></visual>
+    <visual><origin xyz="0 -0.045 -0.015"/><geometry><sphere radius="0.008"/></geometry><material name="black"/></visual>
+    <collision><origin xyz="0 -0.045 -0.015"/><geometry><sphere radius="0.008"/></geometry></collision>
   </link>
   <!-- fr hip: yaw of the leg; positive = foot forward. -->
   <joint name="fr_hip" type="revolute">
@@ -86,11 +86,11 @@
   </link>
   <link name="rl_leg">
     <contact><lateral_friction value="1"/></contact>
-    <inertial><origin xyz="0 0.015 -0.0075"/><mass value="0.015"/>
-      <inertia ixx="1.50625e-06" iyy="1.50625e-06" izz="1e-6" ixy="0" ixz="0" iyz="0"/></inertial>
-    <visual><origin xyz="0 0.015 -0.0075" rpy="-0.463648 0 0"/><geometry><box size="0.008 0.033541 0.006"/></geometry><material name="blue"/></visual>
-    <visual><origin xyz="0 0.03 -0.015"/><geometry><sphere radius="0.008"/></geometry><material name="black"/></visual>
-    <collision><origin xyz="0 0.03 -0.015"/><geometry><sphere radius="0.008"/></geometry></collision>
+    <inertial><origin xyz="0 0.0225 -0.0075"/><mass value="0.015"/>
+      <inertia ixx="2.9125e-06" iyy="2.9125e-06" izz="1e-6" ixy="0" ixz="0" iyz="0"/></inertial>
+    <visual><origin xyz="0 0.0225 -0.0075" rpy="-0.321751 0 0"/><geometry><box size="0.008 0.0474342 0.006"/></geometry><material name="blue"/></visual>
+    <visual><origin xyz="0 0.045 -0.015"/><geometry><sphere radius="0.008"/></geometry><material name="black"/></visual>
+    <collision><origin xyz="0 0.045 -0.015"/><geometry><sphere radius="0.008"/></geometry></collision>
   </link>
   <!-- rl hip: yaw of the leg; positive = foot forward. -->
   <joint name="rl_hip" type="revolute">
@@ -112,11 +112,11 @@
   </link>
   <link name="rr_leg">
     <contact><lateral_friction value="1"/></contact>
-    <inertial><origin xyz="0 -0.015 -0.0075"/><mass value="0.015"/>
-      <inertia ixx="1.50625e-06" iyy="1.50625e-06" izz="1e-6" ixy="0" ixz="0" iyz="0"/></inertial>
-    <visual><origin xyz="0 -0.015 -0.0075" rpy="0.463648 0 0"/><geometry><box size="0.008 0.033541 0.006"/></geometry><material name="blue"/></visual>
-    <visual><origin xyz="0 -0.03 -0.015"/><geometry><sphere radius="0.008"/></geometry><material name="black"/></visual>
-    <collision><origin xyz="0 -0.03 -0.015"/><geometry><sphere radius="0.008"/></geometry></collision>
+    <inertial><origin xyz="0 -0.0225 -0.0075"/><mass value="0.015"/>
+      <inertia ixx="2.9125e-06" iyy="2.9125e-06" izz="1e-6" ixy="0" ixz="0" iyz="0"/></inertial>
+    <visual><origin xyz="0 -0.0225 -0.0075" rpy="0.321751 0 0"/><geometry><box size="0.008 0.0474342 0.006"/></geometry><material name="blue"/></visual>
+    <visual><origin xyz="0 -0.045 -0.015"/><geometry><sphere radius="0.008"/></geometry><material name="black"/></visual>
+    <collision><origin xyz="0 -0.045 -0.015"/><geometry><sphere radius="0.008"/></geometry></collision>
   </link>
   <!-- rr hip: yaw of the leg; positive = foot forward. -->
   <joint name="rr_hip" type="revolute">

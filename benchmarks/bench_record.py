@@ -11,6 +11,7 @@ import argparse
 import json
 import os
 import pathlib
+import re
 import statistics
 import sys
 import tempfile
@@ -19,11 +20,29 @@ from btac_ros.control.bag import mcap_bytes
 from btac_ros.experiments import graph
 
 
+def cpu_ms(out, steps, info):
+    """Return CPU ms per step of (learner, simulator, recorder or None) in run ``out``."""
+    learner = info['cpu_stepping_s'] / max(info['steps'] - 1, 1) * 1e3
+    found = re.search(r'stepped (\d+) commands; CPU from the first to the last: ([\d.]+) s',
+                      (out / 'simulator.log').read_text())
+    sim = float(found.group(2)) / max(int(found.group(1)) - 1, 1) * 1e3 if found else None
+    rec = None
+    if (out / 'recorder.log').exists():
+        found = re.search(r'CPU ([\d.]+) s since start-up', (out / 'recorder.log').read_text())
+        rec = float(found.group(1)) / steps * 1e3 if found else None
+    return learner, sim, rec
+
+
 def one(out, steps, seed, bag):
     code, _ = graph.run_graph('a', steps, seed, out, progress=False, bag=bag)
     if code != 0:
         raise SystemExit(f'learner exited with {code}; see {out / "learner.log"}')
-    return json.loads((out / 'summary.json').read_text())
+    info = json.loads((out / 'summary.json').read_text())
+    return info, cpu_ms(out, steps, info)
+
+
+def fmt(x):
+    return 'n/a' if x is None else f'{x:.3f}'
 
 
 def main(argv=None):
@@ -34,11 +53,14 @@ def main(argv=None):
     args = parser.parse_args(argv)
     root = pathlib.Path(tempfile.mkdtemp(prefix='bench_record_'))
     load_before = os.getloadavg()
-    plain, recorded, sizes = [], [], []
+    plain, recorded, sizes, cpu_plain, cpu_bag = [], [], [], [], []
     for i in range(args.pairs):
-        plain.append(one(root / f'plain{i}', args.steps, args.seed, False)['steps_per_s'])
-        info = one(root / f'bag{i}', args.steps, args.seed, True)
+        info, cpu = one(root / f'plain{i}', args.steps, args.seed, False)
+        plain.append(info['steps_per_s'])
+        cpu_plain.append(cpu)
+        info, cpu = one(root / f'bag{i}', args.steps, args.seed, True)
         recorded.append(info['steps_per_s'])
+        cpu_bag.append(cpu)
         sizes.append(mcap_bytes(root / f'bag{i}' / 'bag') / info['steps'])
         print(f'  pair {i + 1}: without bag {plain[-1]:.0f} steps/s, with bag '
               f'{recorded[-1]:.0f} steps/s, bag {sizes[-1]:.0f} bytes/step', flush=True)
@@ -50,6 +72,13 @@ def main(argv=None):
                                            for a, b in zip(plain, recorded)))
     print(f'  bag size: {statistics.median(sizes):.0f} bytes/step (MCAP, uncompressed; '
           '7 topics: about 6 messages per step)')
+
+    def med(rows, k):
+        values = [r[k] for r in rows if r[k] is not None]
+        return statistics.median(values) if values else None
+    print(f'  CPU per step (median): learner {fmt(med(cpu_plain, 0))} -> {fmt(med(cpu_bag, 0))} '
+          f'ms, simulator {fmt(med(cpu_plain, 1))} -> {fmt(med(cpu_bag, 1))} ms (without -> '
+          f'with bag), recorder {fmt(med(cpu_bag, 2))} ms (its whole run, start-up excluded)')
     print(f'  load average before/after (1 min): {load_before[0]:.2f} / '
           f'{os.getloadavg()[0]:.2f} on {os.cpu_count()} cores')
     print(f'  run folders: {root}')

@@ -8,7 +8,7 @@ from btac_ros.control.controller import LearningController
 from btac_ros.core.actor_critic import ActorCritic
 from btac_ros.core.tile_coding import TileCoder
 from btac_ros.core.tree_policy import BinaryTreePolicy
-from btac_ros.core.agents import state_point
+from btac_ros.core.agents import make_agent, make_coder, state_point
 
 
 def fake_world(ctl, steps, start=0, rng_seed=5):
@@ -120,11 +120,40 @@ def test_same_seed_same_commands_and_flat_algorithm():
     assert not np.array_equal(a, c)
 
 
-@pytest.mark.parametrize('layout', ['sequential', 'factored'])
-def test_other_layouts_run(layout):
-    ctl = LearningController(LearnerConfig(tree_layout=layout))
-    fake_world(ctl, 20)
-    assert ctl.step_count == 19
+def n_joint_config(positions, **kw):
+    n = len(positions)
+    return LearnerConfig(joints=tuple(f'j{i}' for i in range(n)), positions=tuple(positions),
+                         joint_low=(-0.5,) * n, joint_high=(0.5,) * n, **kw)
+
+
+@pytest.mark.parametrize('positions, algorithm, layout', [
+    ((8, 8), 'btac', 'sequential'), ((8, 8), 'btac', 'factored'),
+    ((3, 8, 5), 'btac', 'alternating'), ((3, 8, 5), 'flat-factored', 'alternating'),
+    ((8,) * 8, 'btac', 'alternating'), ((8,) * 8, 'btac', 'factored'),
+])
+def test_n_joint_controller_equals_the_core_agent_on_its_state(positions, algorithm, layout):
+    """Controller = coder + make_agent on the commanded state point, for any N and layout."""
+    cfg = n_joint_config(positions, algorithm=algorithm, tree_layout=layout, seed=6)
+    ctl = LearningController(cfg)
+    coder = make_coder(cfg.coding, positions)
+    ref = make_agent(algorithm, layout, positions, coder.n_features, rates=cfg,
+                     rng=np.random.default_rng(6))
+    n = len(positions)
+    cmd, _, _ = ctl.act(0, np.zeros(n))
+    a = ref.start(coder.active(ctl.state_point(np.zeros(n))))
+    count = 0
+    for t in range(30):
+        np.testing.assert_allclose(cmd, ctl.action_angles(a))
+        assert cmd.shape == (n,) and np.all(np.abs(cmd) <= 0.5)
+        index = np.unravel_index(a, positions)
+        np.testing.assert_allclose(cmd, [-0.5 + i / (p - 1) for i, p in zip(index, positions)])
+        count += t % 5 - 2
+        x = coder.active(ctl.state_point(cmd))
+        cmd, reward, _ = ctl.act(count, cmd)
+        a = ref.step(reward, x)
+    assert ctl.step_count == 30
+    for k, v in ref.state_dict().items():
+        np.testing.assert_array_equal(ctl.agent.state_dict()[k], v)
 
 
 def test_checkpoint_restore_resumes_parameters_rng_and_step(tmp_path):

@@ -92,28 +92,26 @@ class SparseNodeStore:
         return self.n_slots - self.w0 + self.revived.size
 
     # The trace rules (sec. 3.3 steps (6) and (7)).
-    def _fill(self, slots, rows, idx):
-        """Replace the 0 (absent) slots by the entries' slots, creating them at the end."""
+    def _create(self, slots, rows, idx):
+        """Give the absent entries (slot 0) new slots at the end, in path order."""
         nf = self.n_features
         row_list, idx_list = rows.tolist(), idx.tolist()
         na = len(idx_list)
-        slot_of = self.slot_of
+        absent = [j for j, s in enumerate(slots) if not s]
         n = self.n_slots
-        for j, s in enumerate(slots):
-            if not s:
-                key = row_list[j // na] * nf + idx_list[j % na]
-                s = slot_of.get(key, 0)
-                if not s:
-                    slot_of[key] = s = n
-                    n += 1
-                slots[j] = s
+        new = range(n, n + len(absent))
+        self.slot_of.update(zip([row_list[j // na] * nf + idx_list[j % na] for j in absent],
+                                new))
+        for j, s in zip(absent, new):
+            slots[j] = s
+        n += len(absent)
         if n > self.theta.size:
             size = max(2 * self.theta.size, n)
             for name in ('theta', 'e_pi'):
                 old = getattr(self, name)
-                new = np.zeros(size)
-                new[:old.size] = old
-                setattr(self, name, new)
+                grown = np.zeros(size)
+                grown[:old.size] = old
+                setattr(self, name, grown)
         self.n_slots = n
 
     def hint(self, rows, slots):
@@ -134,8 +132,9 @@ class SparseNodeStore:
             get = self.slot_of.get
             slots = [get(r * nf + i, 0) for r in rows.tolist() for i in idx_list]
         if 0 in slots:
-            # Slots are never reassigned: only the absent entries of a hint can be stale.
-            self._fill(slots, rows, idx)
+            # A hint is only taken between a walk and its accumulate, when no entry is
+            # created (``load`` drops it): its 0 slots are absent entries.
+            self._create(slots, rows, idx)
         s = np.array(slots, dtype=np.int64)
         old = s[s < self.w0]
         if old.size:
@@ -153,14 +152,15 @@ class SparseNodeStore:
         self.theta[w0:n] += self.e_pi[w0:n] * step
         if self.revived.size:
             r = self.revived
-            self.theta[r] += self.e_pi[r] * step
+            self.theta[r] += self.e_pi.take(r) * step
 
     def decay(self, gamma, lam):
         """Sec. 3.3 step (7): e_pi <- gamma * lambda * e_pi; every PRUNE_EVERY calls, prune."""
         c = gamma * lam
         self.e_pi[self.w0:self.n_slots] *= c
         if self.revived.size:
-            self.e_pi[self.revived] *= c
+            r = self.revived
+            self.e_pi[r] = self.e_pi.take(r) * c
         self._decays += 1
         if self._decays % PRUNE_EVERY == 0:
             self.prune()
@@ -234,6 +234,7 @@ class SparseNodeStore:
         self.theta[1:self.n_slots] = values
         self.e_pi = np.zeros(size)
         self.revived = np.zeros(0, dtype=np.int64)
+        self._hint = (None, None)
 
     def nbytes(self):
         """Return the bytes held: the arrays, the dict and its int keys and values."""

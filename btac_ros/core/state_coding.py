@@ -16,8 +16,8 @@ Every coder keeps ``TileCoder``'s contract: ``n_dims``, ``n_features``, ``n_acti
 length ``n_active``, and ``val`` float64 (positive, summing to 1); ``features(s)`` is the dense
 vector. States are points of the box [low, high] (default [0, 1]^N), clipped to it.
 
-``state_point`` maps joint indices to that box: u_d = (i_d + 0.5) / P_d (see
-``btac_ros.experiments.robot_cli`` for why +0.5: with 8 positions it keeps the 64 states of two
+``state_point`` maps joint indices to that box: u_d = (i_d + 0.5) / P_d (see docs/robots.md
+for why +0.5: with 8 positions it keeps the 64 states of two
 joints linearly independent under Fig. 6's coding, where i / 7 would merge 6 and 7).
 """
 from itertools import combinations
@@ -30,7 +30,8 @@ from btac_ros.core.validation import check_positive_int
 STATE_CODINGS = ('auto', 'tiles', 'hashed', 'pairs')
 """'tiles': Fig. 6 over all N dims (the paper, N = 2); 'hashed', 'pairs': bounded, N > 2;
 'auto': 'tiles' up to 2 joints, else AUTO_CODING."""
-AUTO_CODING = 'pairs'  # 'auto' for N > 2; to be settled by the learning comparison on Robot C
+AUTO_CODING = 'hashed'
+"""'auto' for N > 2 (docs/robots.md compares the coders on Robot C)."""
 MAX_TILE_FEATURES = 1 << 20  # a full 'tiles' coding larger than this is refused
 _PRIME = (1 << 61) - 1
 _GOLDEN = 0x9E3779B97F4A7C15

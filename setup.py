@@ -66,6 +66,7 @@ setup(
             'learner = btac_ros.ros.learner_node:main',
             'simulator = btac_ros.ros.simulator_node:main',
             'servo_driver = btac_ros.ros.servo_driver_node:main',
+            'recorder = btac_ros.ros.recorder_node:main',
             'btac = btac_ros.cli:main',
         ],
     },

@@ -81,9 +81,9 @@ def graph_run(robot, steps, seed, out):
     if code != 0:
         raise SystemExit(f'learner exited with {code}; see {out / "learner.log"}')
     info = json.loads((out / 'summary.json').read_text())
-    found = re.search(r'stepped (\d+) commands; CPU from the first to the last: ([\d.]+) s',
+    found = re.search(r'stepped \d+ commands; CPU over (\d+) steps after the first: ([\d.]+) s',
                       (out / 'simulator.log').read_text())
-    sim_ms = float(found.group(2)) / max(int(found.group(1)) - 1, 1) * 1e3 if found else None
+    sim_ms = float(found.group(2)) / int(found.group(1)) * 1e3 if found else None
     return wall, info, sim_ms
 
 
@@ -125,7 +125,7 @@ def main(argv=None):
     print(f'  learner observation-to-command latency (n={lat["n"]}): p50 {lat["p50"]:.3f} ms, '
           f'p90 {lat["p90"]:.3f} ms, p99 {lat["p99"]:.3f} ms, max {lat["max"]:.3f} ms')
     if sim_ms is not None:
-        learner_ms = info['cpu_stepping_s'] / max(info['steps'] - 1, 1) * 1e3
+        learner_ms = info['cpu_stepping_s'] / max(info['cpu_steps'], 1) * 1e3
         print(f'  CPU per step while stepping: simulator {sim_ms:.3f} ms, learner '
               f'{learner_ms:.3f} ms')
     print(f'  load average before/after (1 min): {load_before[0]:.2f} / '

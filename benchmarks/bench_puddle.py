@@ -1,4 +1,4 @@
-"""Benchmark of the puddle-world sweep (issue 2, "How fast"). Prints what it measured.
+"""Benchmark of the puddle-world sweep (docs/puddle.md, "Speed"). Prints what it measured.
 
     .venv/bin/python benchmarks/bench_puddle.py [--runs 100] [--jobs N] [--skip-sweep]
 

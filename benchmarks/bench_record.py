@@ -23,9 +23,10 @@ from btac_ros.experiments import graph
 def cpu_ms(out, steps, info):
     """Return CPU ms per step of (learner, simulator, recorder or None) in run ``out``."""
     learner = info['cpu_stepping_s'] / max(info['steps'] - 1, 1) * 1e3
-    found = re.search(r'stepped (\d+) commands; CPU from the first to the last: ([\d.]+) s',
-                      (out / 'simulator.log').read_text())
-    sim = float(found.group(2)) / max(int(found.group(1)) - 1, 1) * 1e3 if found else None
+    text = (out / 'simulator.log').read_text()
+    found = re.search(r'CPU over (\d+) steps after the first: ([\d.]+) s', text) or \
+        re.search(r'stepped (\d+) commands; CPU from the first to the last: ([\d.]+) s', text)
+    sim = float(found.group(2)) / max(int(found.group(1)), 1) * 1e3 if found else None
     rec = None
     if (out / 'recorder.log').exists():
         found = re.search(r'CPU ([\d.]+) s since start-up', (out / 'recorder.log').read_text())

@@ -6,10 +6,13 @@ Usage::
     python benchmarks/bench_robot_c.py --seeds 20 --steps 1000
 
 Prints the hand-written gait's speed (cm per 0.2 s step, and pulses), the distance of
-uniformly random actions per seed and its mean as a fraction of the gait's distance, and the
-CPU ms per control step of ``CrawlerSim.step_period`` under random targets for Robots A and C,
-timed alternately in the same run (medians of repeats, and their ratio). Wall times on a
-shared machine include waiting for the CPU; the load average is printed.
+uniformly random actions per seed and its mean as a fraction of the gait's distance, the
+speed of partial gaits (some joints follow the gait, the others are random; 3 seeds x 100
+steps, as a fraction of the full gait's speed over the same steps), and the
+CPU ms per control step under random actions for Robots A and C, of ``CrawlerSim.step_period``
+(physics) and of ``CrawlerEnv.step`` (physics + the env), timed alternately in the same run
+(medians of repeats, and the C / A ratio). CPU time, not wall time: on a shared machine the
+wall clock includes waiting for the CPU; the load average is printed.
 """
 import argparse
 import os
@@ -18,7 +21,8 @@ import time
 import numpy as np
 
 from btac_ros.robots.crawler import CrawlerSim
-from btac_ros.robots.gaits import run_gait
+from btac_ros.robots.envs import CrawlerEnv
+from btac_ros.robots.gaits import gait, run_gait
 from btac_ros.robots.wheel import MeasuringWheel
 
 CM_PER_PULSE = MeasuringWheel().metres_per_pulse * 100
@@ -33,6 +37,25 @@ def random_run(sim, seed, steps):
     return sim.encoder_count()
 
 
+# (name, joints that follow the gait; the others take uniformly random targets)
+PARTIAL_GAITS = (('front-left leg', (0, 1)), ('diagonal legs FL + RR', (0, 1, 6, 7)),
+                 ('three legs', (0, 1, 2, 3, 4, 5)), ('all but the RR knee', tuple(range(7))),
+                 ('hips only', (0, 2, 4, 6)), ('knees only', (1, 3, 5, 7)))
+
+
+def partial_gait(sim, joints, seed, steps):
+    """Return the pulses per step when ``joints`` follow the gait and the others are random."""
+    cycle = gait(sim.robot)
+    follow = np.zeros(sim.n_joints, dtype=bool)
+    follow[list(joints)] = True
+    sim.reset(seed=seed, start_index=cycle[-1])
+    rng = np.random.default_rng(seed)
+    for t in range(steps):
+        random = rng.integers(0, sim.servo.positions, sim.n_joints)
+        sim.step_period(sim.index_angles(np.where(follow, cycle[t % len(cycle)], random)))
+    return sim.encoder_count() / steps
+
+
 def cpu_per_step(sim, seed, steps):
     """Return the CPU s per control step of random targets."""
     sim.reset(seed=seed)
@@ -40,6 +63,16 @@ def cpu_per_step(sim, seed, steps):
     cpu = time.process_time()
     for i in index:
         sim.step_period(sim.index_angles(i))
+    return (time.process_time() - cpu) / steps
+
+
+def cpu_per_env_step(env, seed, steps):
+    """Return the CPU s per ``env.step`` of uniformly random flat actions."""
+    env.reset(seed=seed)
+    actions = np.random.default_rng(seed).integers(0, env.n_actions, steps)
+    cpu = time.process_time()
+    for a in actions:
+        env.step(int(a))
     return (time.process_time() - cpu) / steps
 
 
@@ -61,18 +94,25 @@ def main():
               f'{np.array2string(random_cm, precision=1)} cm; mean {random_cm.mean():.1f} cm '
               f'= {100 * random_cm.mean() / gait_cm:.1f} % of the gait '
               f'(mean |d| {100 * np.abs(random_cm).mean() / gait_cm:.1f} %)')
-    sims = {'a': CrawlerSim('a'), 'c': CrawlerSim('c')}
-    times = {r: [] for r in sims}
+        full = partial_gait(sim, range(sim.n_joints), 0, 100)
+        for name, joints in PARTIAL_GAITS:
+            speed = np.mean([partial_gait(sim, joints, s, 100) for s in range(3)])
+            print(f'robot c partial gait, {name} (others random): {100 * speed / full:.1f} % '
+                  f'of the gait speed')
+    envs = {'a': CrawlerEnv('a'), 'c': CrawlerEnv('c')}
+    physics = {r: [] for r in envs}
+    stepping = {r: [] for r in envs}
     for k in range(args.repeats):
-        for robot, sim in sims.items():
-            times[robot].append(cpu_per_step(sim, k, 200))
-    for sim in sims.values():
-        sim.close()
-    med = {r: float(np.median(t)) * 1e3 for r, t in times.items()}
-    for robot, sim_ms in med.items():
-        print(f'robot {robot}: CrawlerSim.step_period {sim_ms:.2f} ms CPU per step (median of '
-              f'{args.repeats} x 200 random steps)')
-    print(f'robot c / robot a cost ratio: {med["c"] / med["a"]:.2f}')
+        for robot, env in envs.items():
+            physics[robot].append(cpu_per_step(env.sim, k, 200))
+            stepping[robot].append(cpu_per_env_step(env, k, 200))
+    for env in envs.values():
+        env.close()
+    for name, times in (('CrawlerSim.step_period', physics), ('CrawlerEnv.step', stepping)):
+        med = {r: float(np.median(t)) * 1e3 for r, t in times.items()}
+        print(f'{name}: robot a {med["a"]:.2f} ms, robot c {med["c"]:.2f} ms CPU per step '
+              f'(median of {args.repeats} x 200 random steps); c / a = '
+              f'{med["c"] / med["a"]:.2f}')
 
 
 if __name__ == '__main__':

@@ -112,11 +112,15 @@ class Driver:
 
 def run(driver, executor, args):
     """Tick until the periods are counted (or the wall-clock timeout)."""
-    deadline = time.monotonic() + args.timeout
-    next_tick = time.monotonic()
+    start = time.monotonic()
+    deadline = start + args.timeout
+    next_tick = start
+    stall = None if args.stall_after is None else (start + args.stall_after,
+                                                   start + args.stall_after + args.stall)
     while not driver.finished() and time.monotonic() < deadline:
         if args.mode == 'wall':
-            driver.publish(time.time_ns())
+            if stall is None or not stall[0] <= time.monotonic() < stall[1]:
+                driver.publish(time.time_ns())
             next_tick += args.tick
         else:
             driver.publish(driver.t)
@@ -150,6 +154,9 @@ def main():
     parser.add_argument('--joints', type=int, default=2)
     parser.add_argument('--gate-timeout', type=float, default=2.0)
     parser.add_argument('--timeout', type=float, default=120.0)
+    parser.add_argument('--stall-after', type=float, default=None,
+                        help='wall mode: stop publishing after this many s ...')
+    parser.add_argument('--stall', type=float, default=3.0, help='... for this many s')
     parser.add_argument('--out', required=True)
     args = parser.parse_args()
     rclpy.init(args=[])

@@ -4,8 +4,8 @@
 real time, sim time that stops at each period boundary until a command arrives, wall-clock
 ticks, and the lockstep protocol; it counts the learner's commands per period. Each set-up
 must step >= 99.5 % of its periods once and none twice: 1000 periods in sim time, which
-passes fast, and 200 wall-clock periods of 50 ms (``benchmarks/bench_clocks.py`` runs 1000
-at the default 0.2 s).
+passes fast (steadily at 20x real time in 50 ms ticks), and 200 wall-clock periods of 50 ms
+(``benchmarks/bench_clocks.py`` runs 1000 of each, in 20 ms ticks and at 0.2 s).
 """
 import json
 import pathlib
@@ -18,7 +18,8 @@ from ros_helpers import child_env, Children, fresh_domain, node_argv, wait_for
 pytestmark = pytest.mark.timeout(150)
 DRIVER = pathlib.Path(__file__).with_name('clock_driver.py')
 SETUPS = {  # periods, driver options, learner parameters
-    'steady': (1000, ['--wall-tick', '0.001'], {'mode': 'realtime', 'use_sim_time': 'true'}),
+    'steady': (1000, ['--tick', '0.05', '--wall-tick', '0.0025'],
+               {'mode': 'realtime', 'use_sim_time': 'true'}),
     'gated': (1000, ['--wall-tick', '0.0005'], {'mode': 'realtime', 'use_sim_time': 'true'}),
     'wall': (200, ['--period', '0.05', '--tick', '0.01'],
              {'mode': 'realtime', 'control_period': 0.05}),
@@ -47,3 +48,26 @@ def test_one_step_per_period(tmp_path, mode):
     assert result['once'] >= 0.995 * periods, result
     summary = json.loads((tmp_path / 's.json').read_text())
     assert summary['steps'] >= 0.995 * periods
+
+
+def test_a_stall_logs_stale_then_the_recovery(tmp_path):
+    """Wall clock, the driver silent for 3 s: STALE, then "sensors back: fresh transition"."""
+    kids = Children(child_env(fresh_domain(), tmp_path), tmp_path)
+    out = tmp_path / 'result.json'
+    try:
+        kids.start('learner', node_argv('learner_node', mode='realtime', control_period=0.05,
+                                        stale_timeout=1.0, summary_path=tmp_path / 's.json'))
+        driver = kids.start('driver', [sys.executable, str(DRIVER), '--mode', 'wall',
+                                       '--period', '0.05', '--tick', '0.01', '--periods', '140',
+                                       '--stall-after', '2.0', '--stall', '3.0',
+                                       '--out', str(out)])
+        wait_for(lambda: driver.poll() is not None, 60, what='the driver')
+    finally:
+        kids.close()
+    log = kids.log('learner')
+    assert 'STALE: no joint_states, wheel_encoder' in log, log
+    assert log.index('sensors back: fresh transition') > log.index('STALE'), log
+    summary = json.loads((tmp_path / 's.json').read_text())
+    assert summary['counters']['stale_events'] == 1
+    assert summary['counters']['held_periods'] >= 1  # the last command held while stale
+    assert summary['fresh_transitions'] >= 2

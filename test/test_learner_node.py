@@ -41,18 +41,28 @@ def test_bad_parameter_exits_with_one_line(tmp_path, params, words):
     assert len(lines) == 1 and lines[0].startswith(words), out.stderr
 
 
+def learner_node(g, **params):
+    """Build a LearnerNode in ``g`` as the node's main does: declared parameters."""
+    from btac_ros.control.config import LEARNER_PARAMS
+    from btac_ros.core.settings import from_values
+    from btac_ros.ros.learner_node import LearnerNode
+    from btac_ros.ros.params import declare
+    node = g.node('learner', **params)
+    cfg = from_values(LearnerConfig, declare(node, LEARNER_PARAMS))
+    return cfg, LearnerNode(node, cfg)
+
+
 @pytest.fixture
 def inproc(tmp_path):
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64, Float64MultiArray, Int32
     from std_srvs.srv import SetBool, Trigger
-    from btac_ros.ros.learner_node import LearnerNode
     from btac_ros.ros.qos import RELIABLE_QOS
     g = InProcess(fresh_domain())
     try:
-        g.cfg = LearnerConfig(checkpoint_path=str(tmp_path / 'c.npz'), checkpoint_interval=0,
-                              stale_timeout=30.0, resend_timeout=30.0)
-        g.learner = LearnerNode(g.node('learner'), g.cfg)
+        g.cfg, g.learner = learner_node(g, checkpoint_path=str(tmp_path / 'c.npz'),
+                                        checkpoint_interval=0, stale_timeout=30.0,
+                                        resend_timeout=30.0)
         probe = g.node('probe')
         g.commands, g.rewards, g.distances = [], [], []
         g.pub_js = probe.create_publisher(JointState, 'joint_states', RELIABLE_QOS)
@@ -108,6 +118,70 @@ def test_services_pause_resume_and_save(inproc):
                            shapes=LearningController(g.cfg).param_shapes())
     assert ckpt['step'] == g.learner.ctl.step_count == 69
     np.testing.assert_array_equal(ckpt['params']['theta'], after['theta'])
+
+
+def test_read_only_parameters_are_rejected_live_ones_apply_at_the_next_step(inproc):
+    from rclpy.parameter import Parameter
+    from rclpy.parameter_client import AsyncParameterClient
+    g = inproc
+    client = AsyncParameterClient(g.nodes[-1], 'learner')
+    wait_for(lambda: client.services_are_ready(), 10, g.spin, 'parameter services')
+
+    def set_params(**values):
+        future = client.set_parameters([Parameter(k, value=v) for k, v in values.items()])
+        wait_for(future.done, 10, g.spin, 'set_parameters')
+        return future.result().results
+    t = drive(g, 5)
+    for name, value in [('joints', ['a', 'b']), ('positions', 4), ('algorithm', 'flat'),
+                        ('checkpoint_path', '/tmp/x.npz'), ('mode', 'realtime')]:
+        (result,) = set_params(**{name: value})
+        assert not result.successful and 'read-only' in result.reason and name in result.reason
+    assert g.learner.cfg.joints == ('joint1', 'joint2')
+    (bad,) = set_params(alpha_pi=-1.0)
+    assert not bad.successful and "'alpha_pi'" in bad.reason
+    ok = set_params(alpha_pi=0.05, max_step_change=0.1, stale_timeout=20)
+    assert all(r.successful for r in ok)
+    assert g.learner.ctl.agent.alpha_pi == 0.1  # taken at the next step, not before
+    drive(g, 1, t)
+    assert g.learner.ctl.agent.alpha_pi == 0.05 and g.learner.ctl.safety.max_step == 0.1
+    assert g.learner.watchdog.timeout == 20.0 and g.learner.cfg.stale_timeout == 20.0
+    assert g.call(g.save, g.Trigger.Request()).success
+    ckpt = load_checkpoint(g.cfg.checkpoint_path, config_hash=g.cfg.learner_hash(),
+                           shapes=LearningController(g.cfg).param_shapes())
+    assert ckpt['live']['alpha_pi'] == 0.05 and ckpt['live']['max_step_change'] == 0.1
+
+
+def test_a_step_never_uses_an_observation_from_the_future(tmp_path):
+    """Realtime, wall clock: a joint state stamped 10 s ahead is never the one a step uses."""
+    import time
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray, Int32
+    from btac_ros.ros.qos import RELIABLE_QOS
+    g = InProcess(fresh_domain())
+    try:
+        _, learner = learner_node(g, mode='realtime', control_period=0.05)
+        probe = g.node('probe')
+        commands = []
+        pub_js = probe.create_publisher(JointState, 'joint_states', RELIABLE_QOS)
+        pub_enc = probe.create_publisher(Int32, 'wheel_encoder', RELIABLE_QOS)
+        sub = probe.create_subscription(Float64MultiArray,
+                                        'forward_position_controller/commands',
+                                        commands.append, RELIABLE_QOS)
+        g.wait_matched(pub_js, pub_enc, sub, learner.sub_js, learner.sub_enc, learner.pub_cmd)
+        stamps = []
+        for ahead in (0, 10 * 10**9):
+            stamp = time.time_ns() - 10**6 + ahead
+            msg = JointState(name=['joint1', 'joint2'], position=[0.1, -0.1])
+            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 10**9)
+            pub_js.publish(msg)
+            pub_enc.publish(Int32(data=len(stamps)))
+            stamps.append(stamp)
+        wait_for(lambda: commands, 10, g.spin, 'a command')
+        assert learner._last_obs_stamp == stamps[0]
+        assert min(learner.stats.age) >= 0.0
+        assert commands[0].layout.dim[0].label.startswith('period:')
+    finally:
+        g.close()
 
 
 def test_kill_9_then_restart_resumes_from_the_checkpoint(tmp_path):

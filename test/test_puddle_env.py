@@ -157,11 +157,15 @@ def test_bad_action(action):
         env.step(action)
 
 
-def test_numpy_integer_action_is_accepted():
-    env = PuddleWorldEnv(4)
-    env.reset(seed=0)
-    env.step(np.int64(3))
-    env.step(np.array(2))
+@pytest.mark.parametrize('action', [np.int64(3), np.array(2), np.uint8(1)])
+def test_numpy_integer_action_is_accepted(action):
+    numpy_env, int_env = PuddleWorldEnv(4), PuddleWorldEnv(4)
+    numpy_env.reset(seed=0)
+    int_env.reset(seed=0)
+    obs, reward, *flags = numpy_env.step(action)
+    obs_int, reward_int, *flags_int = int_env.step(int(action))
+    np.testing.assert_array_equal(obs, obs_int)
+    assert reward == reward_int and flags == flags_int
 
 
 @pytest.mark.parametrize('state', [(1.0, 0.95), (0.5, 1.2), (np.nan, 0.1), (0.1,)])

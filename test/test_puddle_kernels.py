@@ -195,7 +195,7 @@ def test_tile_index_matches_tile_coder():
     points = np.vstack([rng.random((500, 2)), [[0.0, 0.0], [1.0, 1.0], [1.0, 0.0],
                                               [0.5, 0.5], [1 / 7, 6 / 7]]])
     for x, y in points:
-        kernels.tile_active(x, y, TILES, idx, val)
+        kernels.tile_active(x, y, *TILES, idx, val)
         ref_idx, ref_val = CODER.active(np.array([x, y]))
         np.testing.assert_array_equal(idx, ref_idx)
         np.testing.assert_array_equal(val, ref_val)

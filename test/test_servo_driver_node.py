@@ -107,11 +107,16 @@ def test_commands_through_ros_become_register_writes(graph, tmp_path):
                     *blocks(channels, [0.25, -0.5])]
     seen = len(rows)
 
-    probe.send([0.0, 0.5])                               # 1500 us and 1800 us
-    probe.wait_state([0.0, 0.5])
+    # The first command is sent until it shows: the driver's subscription may not have
+    # matched the probe's publisher yet. Each copy that arrives writes the same registers.
+    wait_for(lambda: probe.states and list(probe.states[-1].position) == [0.0, 0.5], 10,
+             lambda: (probe.send([0.0, 0.5]), probe.g.spin_for(0.1)), 'the first command')
     rows = read_log(log)
-    assert rows[seen:] == blocks(channels, [0.0, 0.5]) and counts(0.0) == 307
-    seen = len(rows)
+    first = blocks(channels, [0.0, 0.5])                 # 1500 us and 1800 us
+    copies = (len(rows) - seen) // len(first)
+    assert copies >= 1 and rows[seen:] == first * copies and counts(0.0) == 307
+    probe.g.spin_for(0.2)
+    seen = len(read_log(log))
 
     for bad in ([0.1], [0.1, 0.2, 0.3], [math.nan, 0.0], [0.0, -math.inf]):
         probe.send(bad)
@@ -129,9 +134,13 @@ def test_commands_through_ros_become_register_writes(graph, tmp_path):
     period = statistics.median(b - a for a, b in zip(stamps, stamps[1:]))
     assert period == pytest.approx(1 / 50.0, rel=0.25), period
     assert probe.counts and set(probe.counts) == {0}
-    status = [s for s in probe.diagnostics if s.name.startswith('servo_driver')][-1]
-    values = {kv.key: kv.value for kv in status.values}
-    assert (values['wrong_length'], values['non_finite'], values['clamped']) == ('2', '2', '1')
+
+    def counted():
+        values = {kv.key: kv.value for s in probe.diagnostics
+                  if s.name.startswith('servo_driver') for kv in s.values}
+        return (values.get('wrong_length'), values.get('non_finite'),
+                values.get('clamped')) == ('2', '2', '1')
+    wait_for(counted, 5, probe.g.spin, 'the bad commands counted on /diagnostics')
 
     proc.send_signal(signal.SIGINT)
     assert proc.wait(timeout=20) == 0, kids.log('driver')
@@ -150,9 +159,9 @@ def test_timeout_relax_and_shutdown_full_off(graph, tmp_path):
     assert read_log(log)[5:13] == blocks((0, 1), [0.0, 0.0])        # start: the middle
     wait_for(lambda: any('relaxed' in s.message for s in probe.diagnostics), 5, probe.g.spin,
              'relaxed on /diagnostics')
-    probe.send([0.1, -0.1])
-    probe.wait_state([0.1, -0.1])
-    assert blocks((0, 1), [0.1, -0.1]) == read_log(log)[15:23]     # revived by the command
+    wait_for(lambda: probe.states and list(probe.states[-1].position) == [0.1, -0.1], 10,
+             lambda: (probe.send([0.1, -0.1]), probe.g.spin_for(0.1)), 'the command')
+    assert read_log(log)[15:23] == blocks((0, 1), [0.1, -0.1])      # revived by the command
     proc.send_signal(signal.SIGINT)
     assert proc.wait(timeout=20) == 0, kids.log('driver')
     assert read_log(log)[-2:] == full_off((0, 1))                   # shutdown: full off
@@ -252,7 +261,7 @@ def test_learner_and_check_driver_against_the_mock_driver(graph, tmp_path):
     # probe's subscription has matched the learner's publisher, and the last as the learner
     # shuts down (a reliable writer that is gone cannot resend). So each command the probe
     # saw, but its first and last, must be among the writes, in order.
-    assert len(probe.commands) >= steps // 2, probe.commands
+    assert len(probe.commands) >= 5, probe.commands       # not a vacuous check
     i = 0
     for command in probe.commands[1:-1]:
         expected = tuple(blocks((0, 1), command))

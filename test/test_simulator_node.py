@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from btac_ros.control.config import SimulatorConfig
+from btac_ros.robots.config import SimulatorConfig
 from btac_ros.control.lockstep import make_tag
 from ros_helpers import fresh_domain, InProcess, wait_for
 
@@ -112,3 +112,34 @@ def test_reset_service_restarts_time_and_encoder(graph):
     assert response.success
     js, enc = next_obs(g, n)
     assert stamp(js) == 0 and enc.data == 0 and g.sim.counters['resets'] == 1
+
+
+def test_eight_joint_robot_follows_n():
+    """Robot C: 8 joint names published, 8-value commands advance, 2 values are skipped."""
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+    from btac_ros.ros.qos import RELIABLE_QOS
+    from btac_ros.ros.simulator_node import SimulatorNode
+    g = InProcess(fresh_domain())
+    sim = None
+    try:
+        probe = g.node('probe')
+        js = []
+        sub = probe.create_subscription(JointState, 'joint_states', js.append, RELIABLE_QOS)
+        pub = probe.create_publisher(Float64MultiArray, 'forward_position_controller/commands',
+                                     RELIABLE_QOS)
+        sim = SimulatorNode(g.node('simulator'), SimulatorConfig(robot='c',
+                                                                 idle_republish=30.0))
+        g.wait_matched(sub, pub, sim.pub_js, sim.sub_cmd)
+        low, high = sim.low, sim.high
+        assert len(sim.sim.joint_names) == 8
+        pub.publish(Float64MultiArray(data=[0.0, 0.0]))
+        wait_for(lambda: sim.counters['wrong_length'] == 1, 10, g.spin, 'wrong_length')
+        pub.publish(Float64MultiArray(data=[(lo + hi) / 2 for lo, hi in zip(low, high)]))
+        wait_for(lambda: sim.steps == 1 and js, 10, g.spin, 'one step')
+        wait_for(lambda: stamp(js[-1]) == 200_000_000, 10, g.spin, 'the stamp of step 1')
+        assert list(js[-1].name) == list(sim.sim.joint_names) and len(js[-1].position) == 8
+    finally:
+        g.close()
+        if sim is not None:
+            sim.close()

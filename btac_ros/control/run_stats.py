@@ -1,13 +1,16 @@
 """Run statistics of the learner: latency, command-to-command interval, rate, CPU, ages.
 
-All times are wall-clock (``time.monotonic``) seconds except the process CPU time; the
-summary gives milliseconds. The command-to-command interval is taken between consecutive
+All times are wall-clock (``time.monotonic``) seconds except the process CPU time, which is
+read every ``CPU_EVERY`` learning steps only (the call is a system call); the summary gives
+milliseconds for percentiles. The command-to-command interval is taken between consecutive
 step commands (holds excluded): in real time it is the period plus the jitter.
 """
 import array
 import time
 
 import numpy as np
+
+CPU_EVERY = 64
 
 
 def percentiles_ms(values_s):
@@ -33,7 +36,9 @@ class RunStats:
         self.cmd_min = np.full(n_joints, np.inf)
         self.cmd_max = np.full(n_joints, -np.inf)
         self.last_command_at = None
-        self.first_step = self.last_step = None  # (wall s, cpu s) of learning steps
+        self.first_step = None  # (wall s, cpu s) of the first learning step
+        self.last_step_at = None
+        self.cpu_mark = None  # (learning steps after the first, cpu s)
         self.learning_steps = 0
 
     def command(self, t0, now, command):
@@ -51,11 +56,13 @@ class RunStats:
 
     def learning_step(self, now):
         """Record a learning step (one with a TD update) at ``now``."""
-        mark = (now, self._cpu())
-        if self.first_step is None:
-            self.first_step = mark
-        self.last_step = mark
-        self.learning_steps += 1
+        n = self.learning_steps
+        if n == 0:
+            self.first_step = (now, self._cpu())
+        elif n % CPU_EVERY == 0:
+            self.cpu_mark = (n, self._cpu())
+        self.last_step_at = now
+        self.learning_steps = n + 1
 
     def interval_ms(self):
         """Return the command-to-command interval percentiles (ms)."""
@@ -64,14 +71,16 @@ class RunStats:
     def summary(self):
         """Return the figures as a plain dict (times in s, percentiles in ms)."""
         span = cpu = 0.0
+        cpu_steps = 0
         if self.first_step is not None:
-            span = self.last_step[0] - self.first_step[0]
-            cpu = self.last_step[1] - self.first_step[1]
+            span = self.last_step_at - self.first_step[0]
+        if self.cpu_mark is not None:
+            cpu_steps, cpu = self.cpu_mark[0], self.cpu_mark[1] - self.first_step[1]
         lat = percentiles_ms(self.latency)
         if lat['n']:
             lat['p90'] = float(np.percentile(np.frombuffer(self.latency) * 1e3, 90))
         return {'wall_s': self._clock() - self.started, 'stepping_s': span,
-                'cpu_stepping_s': cpu,
+                'cpu_stepping_s': cpu, 'cpu_steps': cpu_steps,
                 'steps_per_s': (self.learning_steps - 1) / span if span > 0 else None,
                 'latency_ms': lat, 'interval_ms': self.interval_ms(),
                 'observation_age_ms': percentiles_ms(self.age),

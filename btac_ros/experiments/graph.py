@@ -9,6 +9,9 @@ SIGTERM, then SIGKILL if it hangs).
 Run folder (``--out``): ``steps.csv`` (step,reward,distance_cm), ``learning_curve.png``,
 ``checkpoint.npz``, ``summary.json``, ``learner.log``, ``simulator.log``, ``ros_log/``.
 Earlier results in the folder are replaced: each run starts from scratch.
+``--bag`` records the run into ``<out>/bag`` (rosbag2, MCAP; ``recorder.log``), see
+:mod:`btac_ros.experiments.record`; ``--hosts 2`` runs the simulator and the learner on two
+hosts (network namespaces), see :mod:`btac_ros.experiments.hosts`.
 """
 import json
 import os

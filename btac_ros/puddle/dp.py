@@ -31,7 +31,7 @@ from numba import njit
 from btac_ros.puddle import env, kernels
 from btac_ros.puddle.env import GOAL_SUM, NOISE_SD, PENALTY
 from btac_ros.puddle.jit_cache import key_cache_on_sources
-from btac_ros.puddle.kernels import directions, env_reset, new_draws, noisy_step, puddle_depth
+from btac_ros.puddle.kernels import directions, env_reset, env_step, move_noise, puddle_depth
 
 DEFAULT_GRID = 201
 """Grid points per side of V (spacing 0.005)."""
@@ -156,11 +156,14 @@ def _value_iteration(m, n, tol, max_iter):
 
 
 @njit(cache=True, nogil=True)
-def _rollout(q_field, pad, h, m, n_episodes, draws, max_steps):
+def _rollout(q_field, pad, h, m, n_episodes, seed, max_steps):
     dx, dy = directions(m)
+    rng = np.array([seed], np.uint64)
+    empty = np.empty(0)
+    pos = np.zeros(3, np.int64)
     costs = np.empty(n_episodes)
     for e in range(n_episodes):
-        x, y = env_reset(draws)
+        x, y = env_reset(rng, empty, pos)
         cost = 0.0
         for _ in range(max_steps):
             best = np.inf
@@ -170,7 +173,8 @@ def _rollout(q_field, pad, h, m, n_episodes, draws, max_steps):
                 if q < best:
                     best = q
                     a_best = a
-            x, y, r, terminated = noisy_step(x, y, dx[a_best], dy[a_best], draws)
+            x, y, r, terminated = env_step(x, y, dx[a_best], dy[a_best],
+                                           *move_noise(rng, empty, pos, False))
             cost -= r
             if terminated:
                 break
@@ -202,7 +206,7 @@ class PuddleSolution:
         """Return the costs of ``n_episodes`` greedy episodes from uniform starts."""
         seed = int(np.random.SeedSequence(seed).generate_state(1, np.uint64)[0])
         return _rollout(self.q_field, self.pad, self.h, self.m, int(n_episodes),
-                        new_draws(np.uint64(seed)), int(max_steps))
+                        np.uint64(seed), int(max_steps))
 
 
 # The functions above call the kernels and freeze the env's constants: numba's

@@ -25,6 +25,16 @@ on); move noise then comes from Marsaglia's polar method. With non-empty
 in the reference's order: ``u_agent`` for every uniform the learner draws, ``u_env``
 for start states (pairs x, y), ``z_env`` for standard-normal move noise (pairs x, y).
 The equivalence tests feed the same streams to the reference classes.
+
+Speed
+-----
+numba counts references to arrays: taking an array out of a tuple (``Draws``,
+``Tiles``) costs an atomic increment and decrement, which it removes only when both
+end up in the same compiled function. The learners therefore take ``Draws`` and
+``Tiles`` apart once, before the episode loop, and hand the arrays to the helpers
+called per step (``move_noise`` is not inlined). For the same reason the tree walk of
+sec. 3.3 step (3) is written out in ``run_btac`` on the helpers ``node_prob`` and
+``agent_uniform``: as one helper of its own it nearly doubled the cost of a step at m = 4.
 """
 import math
 from typing import NamedTuple
@@ -191,35 +201,33 @@ def stream_next(stream, pos, slot):
     return stream[i]
 
 
-@njit(**JIT, inline='always')
-def agent_uniform(d):
-    """Return the learner's next uniform: replayed from ``u_agent`` or drawn."""
-    if d.u_agent.size > 0:
-        return stream_next(d.u_agent, d.pos, 0)
-    return next_uniform(d.rng)
+@njit(**JIT)
+def agent_uniform(rng, u_agent, pos, replay):
+    """Return the learner's next uniform: replayed from ``u_agent`` or drawn from ``rng``."""
+    return stream_next(u_agent, pos, 0) if replay else next_uniform(rng)
 
 
 @njit(**JIT)
-def noisy_step(x, y, dx, dy, d):
-    """One env move with its Gaussian noise, replayed from ``z_env`` or drawn."""
-    if d.z_env.size > 0:
-        z_x = stream_next(d.z_env, d.pos, 2)
-        z_y = stream_next(d.z_env, d.pos, 2)
+def move_noise(rng, z_env, pos, replay):
+    """Return the move noise (x, y), N(0, NOISE_SD^2) each: replayed from ``z_env`` or drawn."""
+    if replay:
+        z_x = stream_next(z_env, pos, 2)
+        z_y = stream_next(z_env, pos, 2)
     else:
-        z_x, z_y = next_normal_pair(d.rng)
-    return env_step(x, y, dx, dy, NOISE_SD * z_x, NOISE_SD * z_y)
+        z_x, z_y = next_normal_pair(rng)
+    return NOISE_SD * z_x, NOISE_SD * z_y
 
 
 @njit(**JIT)
-def env_reset(d):
+def env_reset(rng, u_env, pos):
     """Uniform start over the non-goal states by rejection sampling (x then y)."""
     while True:
-        if d.u_env.size > 0:
-            x = stream_next(d.u_env, d.pos, 1)
-            y = stream_next(d.u_env, d.pos, 1)
+        if u_env.size > 0:
+            x = stream_next(u_env, pos, 1)
+            y = stream_next(u_env, pos, 1)
         else:
-            x = next_uniform(d.rng)
-            y = next_uniform(d.rng)
+            x = next_uniform(rng)
+            y = next_uniform(rng)
         if not is_goal(x, y):
             return x, y
 
@@ -227,13 +235,12 @@ def env_reset(d):
 # ------------------------------------------------------------------ features
 
 @njit(**JIT)
-def tile_active(x, y, tiles, idx, val):
-    """Sparse tile features of (x, y) in [0, 1]^2, as ``TileCoder.active``.
+def tile_active(x, y, grids, offsets, values, idx, val):
+    """Sparse tile features of (x, y) in [0, 1]^2, as ``TileCoder.active`` (``Tiles`` arrays).
 
     Grid g (k tiles per side): i = min(int(u * k), k - 1) per coordinate,
     idx[g] = offsets[g] + i_x + k * i_y, val[g] = values[g] = k^2 / n_features.
     """
-    grids, offsets, values = tiles
     for g in range(grids.size):
         k = grids[g]
         ix = min(int(x * k), k - 1)
@@ -288,7 +295,7 @@ def tree_depth(children):
     return deepest
 
 
-@njit(**JIT, inline='always')
+@njit(**JIT)
 def node_prob(actor, sc, j, n, idx, val):
     """f_j = sigmoid(sum_i theta_ji x_i(t)), eq. (8), sec. 3.3 step (3b)."""
     z = 0.0
@@ -297,33 +304,7 @@ def node_prob(actor, sc, j, n, idx, val):
     return sigmoid(z)
 
 
-@njit(**JIT, inline='always')
-def tree_sample(actor, sc, children, n, idx, val, d, path, coef):
-    """Sec. 3.3 step (3) (a)-(e) (``BinaryTreePolicy.sample_sparse``): return (a, path length).
-
-    From the root j = 0, branch y_j = 1 when u < f_j, until a leaf (children[j, y] < 0
-    is the action -1 - children[j, y]); path[q] = j and coef[q] = y_j - f_j, the
-    eligibility (y_j - f_j) x of eq. (9) on the path. Like the reference, a decision
-    takes as many uniforms as the tree is deep (``path.size``), whatever the path.
-    """
-    n_path = 0
-    j = 0
-    while True:
-        f_j = node_prob(actor, sc, j, n, idx, val)
-        y_j = 1.0 if agent_uniform(d) < f_j else 0.0
-        path[n_path] = j
-        coef[n_path] = y_j - f_j
-        n_path += 1
-        child = children[j, 1] if y_j == 1.0 else children[j, 0]
-        if child < 0:
-            break
-        j = child
-    for _ in range(n_path, path.size):  # the uniforms a shorter path leaves unused
-        agent_uniform(d)
-    return -1 - child, n_path
-
-
-@njit(**JIT, inline='always')
+@njit(**JIT)
 def tree_actor_update(actor, sc, path, coef, n_path, n, idx, val, alpha_pi, delta, inv_c):
     """Sec. 3.3 steps (6) and (7) with eq. (9) (``accumulate_actor_trace``); return the scale.
 
@@ -388,19 +369,24 @@ def flat_actor_update(actor, sc, pi, a, coef, idx, val, alpha_pi, delta, inv_c):
 def run_btac(children, rates, max_steps, prune, tiles, d, w, theta, costs):
     """One run of the actor-critic with the binary-tree actor (sec. 3.3, Fig. 3, eq. 8-9).
 
-    ``children`` is ``TreeStructure.children`` of one tree over m actions (m - 1 nodes,
-    walked from node 0); ``theta`` is (m - 1) x n flattened, ``w`` the n critic weights
-    (both updated in place). Critic TD(lambda_v) on V = w . x (eq. 7); V(terminal) = 0;
-    a truncated episode (``max_steps``) bootstraps on V(s'). Returns the number of steps.
+    ``children`` is ``TreeStructure.children`` of one tree over m actions (m - 1 nodes):
+    at node j, branch y_j = 1 when u < f_j; children[j, y_j] >= 0 is the next node,
+    < 0 the action -1 - children[j, y_j]. Like ``BinaryTreePolicy.sample_sparse``, a
+    decision takes as many uniforms as the tree is deep, whatever the path. ``theta``
+    is (m - 1) x n flattened, ``w`` the n critic weights (both updated in place).
+    Critic TD(lambda_v) on V = w . x (eq. 7); V(terminal) = 0; a truncated episode
+    (``max_steps``) bootstraps on V(s'). Returns the number of steps.
     """
+    rng, u_agent, u_env, z_env, pos = d
+    replay = u_agent.size > 0
+    grids, offsets, values = tiles
     m = children.shape[0] + 1
     n = w.size
     dx, dy = directions(m)
-    n_act = tiles.grids.size
-    idx, val = np.empty(n_act, np.int64), np.empty(n_act)
-    idx2, val2 = np.empty(n_act, np.int64), np.empty(n_act)
-    # (1) Initialize: critic w with its trace, actor theta with its trace (packed rows:
-    # theta is copied in, and back at the end).
+    idx, val = np.empty(grids.size, np.int64), np.empty(grids.size)
+    idx2, val2 = np.empty(grids.size, np.int64), np.empty(grids.size)
+    # (1) Initialize: the critic's w and the actor's theta with their traces (the actor
+    # in packed rows: theta is copied in, and back at the end).
     critic, sc_v = new_trace(w), new_scale()
     actor, sc_pi = new_packed_trace(theta), new_scale()
     inv_cv = 1.0 / (rates.gamma * rates.lambda_v)
@@ -410,19 +396,35 @@ def run_btac(children, rates, max_steps, prune, tiles, d, w, theta, costs):
     coef = np.empty(depth)
     total = 0
     for trial in range(costs.size):
-        sc_v = trace_fold(critic, sc_v, False, prune)    # traces reset at an episode's start
+        sc_v = trace_fold(critic, sc_v, False, prune)      # traces reset at an episode's start
         sc_pi = packed_fold(actor, sc_pi, False, prune)
-        x, y = env_reset(d)
-        tile_active(x, y, tiles, idx, val)               # (2) x(t)
+        x, y = env_reset(rng, u_env, pos)
+        tile_active(x, y, grids, offsets, values, idx, val)  # (2) x(t)
         cost = 0.0
         t = 0
         while True:
-            a, n_path = tree_sample(actor, sc_pi, children, n, idx, val, d, path, coef)  # (3)
-            x2, y2, r, terminated = noisy_step(x, y, dx[a], dy[a], d)
+            # (3) (a)-(d): walk from the root; (e): path[q] = j, coef[q] = y_j - f_j (eq. 9).
+            n_path = 0
+            j = 0
+            while True:
+                f_j = node_prob(actor, sc_pi, j, n, idx, val)
+                y_j = 1.0 if agent_uniform(rng, u_agent, pos, replay) < f_j else 0.0
+                path[n_path] = j
+                coef[n_path] = y_j - f_j
+                n_path += 1
+                child = children[j, 1] if y_j == 1.0 else children[j, 0]
+                if child < 0:
+                    a = -1 - child
+                    break
+                j = child
+            for _ in range(n_path, depth):  # the uniforms a shorter path leaves unused
+                agent_uniform(rng, u_agent, pos, replay)
+            x2, y2, r, terminated = env_step(x, y, dx[a], dy[a],
+                                             *move_noise(rng, z_env, pos, replay))
             t += 1
             cost -= r
             truncated = (not terminated) and t >= max_steps
-            tile_active(x2, y2, tiles, idx2, val2)
+            tile_active(x2, y2, grids, offsets, values, idx2, val2)
             # (4) TD error with w_t on both states.
             v_next = 0.0 if terminated else critic_value(critic, sc_v, idx2, val2)
             delta = td_error(r, critic_value(critic, sc_v, idx, val), v_next, rates.gamma)
@@ -435,7 +437,7 @@ def run_btac(children, rates, max_steps, prune, tiles, d, w, theta, costs):
                 sc_v = trace_fold(critic, sc_v, True, prune)
             if sc_pi.c_neg_t > FOLD_SCALE:
                 sc_pi = packed_fold(actor, sc_pi, True, prune)
-            x, y = x2, y2                                # (8) t <- t + 1
+            x, y = x2, y2                                  # (8) t <- t + 1
             idx, idx2 = idx2, idx
             val, val2 = val2, val
         costs[trial] = cost
@@ -455,11 +457,13 @@ def run_flat_ac(m, rates, max_steps, prune, tiles, d, w, theta, costs):
     ``SoftmaxPolicy.sample``), eligibility (1[j = a] - pi_j) x for every row j. The
     critic and the episode are as in ``run_btac``. Returns the number of steps.
     """
+    rng, u_agent, u_env, z_env, pos = d
+    replay = u_agent.size > 0
+    grids, offsets, values = tiles
     n = w.size
     dx, dy = directions(m)
-    n_act = tiles.grids.size
-    idx, val = np.empty(n_act, np.int64), np.empty(n_act)
-    idx2, val2 = np.empty(n_act, np.int64), np.empty(n_act)
+    idx, val = np.empty(grids.size, np.int64), np.empty(grids.size)
+    idx2, val2 = np.empty(grids.size, np.int64), np.empty(grids.size)
     critic, sc_v = new_trace(w), new_scale()
     actor, sc_pi = new_column_trace(theta, n), new_scale()
     inv_cv = 1.0 / (rates.gamma * rates.lambda_v)
@@ -470,18 +474,19 @@ def run_flat_ac(m, rates, max_steps, prune, tiles, d, w, theta, costs):
     for trial in range(costs.size):
         sc_v = trace_fold(critic, sc_v, False, prune)
         sc_pi = trace_fold_columns(actor, sc_pi, m, False, prune)
-        x, y = env_reset(d)
-        tile_active(x, y, tiles, idx, val)
+        x, y = env_reset(rng, u_env, pos)
+        tile_active(x, y, grids, offsets, values, idx, val)
         cost = 0.0
         t = 0
         while True:
             softmax_probs(pi, actor, sc_pi, idx, val)
-            a = softmax_sample(pi, agent_uniform(d))
-            x2, y2, r, terminated = noisy_step(x, y, dx[a], dy[a], d)
+            a = softmax_sample(pi, agent_uniform(rng, u_agent, pos, replay))
+            x2, y2, r, terminated = env_step(x, y, dx[a], dy[a],
+                                             *move_noise(rng, z_env, pos, replay))
             t += 1
             cost -= r
             truncated = (not terminated) and t >= max_steps
-            tile_active(x2, y2, tiles, idx2, val2)
+            tile_active(x2, y2, grids, offsets, values, idx2, val2)
             v_next = 0.0 if terminated else critic_value(critic, sc_v, idx2, val2)
             delta = td_error(r, critic_value(critic, sc_v, idx, val), v_next, rates.gamma)
             sc_v = critic_update(critic, sc_v, idx, val, rates.alpha_v, delta, inv_cv)
@@ -504,15 +509,15 @@ def run_flat_ac(m, rates, max_steps, prune, tiles, d, w, theta, costs):
 
 
 @njit(**JIT)
-def epsilon_greedy(q, epsilon, d):
+def epsilon_greedy(q, epsilon, rng, u_agent, pos, replay):
     """Epsilon-greedy on q (as ``q_learning.epsilon_greedy``), one uniform per decision.
 
     u < epsilon: a uniform action int(u' * m) (a second uniform u'); otherwise
     argmax q, ties broken by int(u' * number of ties) only when there are ties.
     """
     m = q.size
-    if agent_uniform(d) < epsilon:
-        return int(agent_uniform(d) * m)
+    if agent_uniform(rng, u_agent, pos, replay) < epsilon:
+        return int(agent_uniform(rng, u_agent, pos, replay) * m)
     best = q[0]
     first = 0
     n_best = 1
@@ -525,7 +530,7 @@ def epsilon_greedy(q, epsilon, d):
             n_best += 1
     if n_best == 1:
         return first
-    pick = int(agent_uniform(d) * n_best)
+    pick = int(agent_uniform(rng, u_agent, pos, replay) * n_best)
     for k in range(m):
         if q[k] == best:
             if pick == 0:
@@ -556,26 +561,30 @@ def run_q_learning(m, gamma, alpha, epsilon, max_steps, tiles, d, w, costs):
     update only entry a_t of Q(s', .) changes, so only it is recomputed for the
     next choice.
     """
+    rng, u_agent, u_env, z_env, pos = d
+    replay = u_agent.size > 0
+    grids, offsets, values = tiles
     dx, dy = directions(m)
-    n_act = tiles.grids.size
+    n_act = grids.size
     idx, val = np.empty(n_act, np.int64), np.empty(n_act)
     idx2, val2 = np.empty(n_act, np.int64), np.empty(n_act)
     q = np.empty(m)
     total = 0
     for trial in range(costs.size):
-        x, y = env_reset(d)
-        tile_active(x, y, tiles, idx, val)
+        x, y = env_reset(rng, u_env, pos)
+        tile_active(x, y, grids, offsets, values, idx, val)
         q_values(q, w, idx, val)
         cost = 0.0
         t = 0
         while True:
-            a = epsilon_greedy(q, epsilon, d)
+            a = epsilon_greedy(q, epsilon, rng, u_agent, pos, replay)
             q_sa = q[a]
-            x2, y2, r, terminated = noisy_step(x, y, dx[a], dy[a], d)
+            x2, y2, r, terminated = env_step(x, y, dx[a], dy[a],
+                                             *move_noise(rng, z_env, pos, replay))
             t += 1
             cost -= r
             truncated = (not terminated) and t >= max_steps
-            tile_active(x2, y2, tiles, idx2, val2)
+            tile_active(x2, y2, grids, offsets, values, idx2, val2)
             q_values(q, w, idx2, val2)
             q_next = 0.0 if terminated else q.max()
             delta = r + gamma * q_next - q_sa
@@ -605,8 +614,11 @@ def run_sarsa(m, gamma, alpha, epsilon, lambda_, max_steps, prune, tiles, d, w, 
     in ``traces`` (phi_t = x_t on row a_t). ``w`` is m x n stored feature-major
     (w[a, i] at i * m + a).
     """
+    rng, u_agent, u_env, z_env, pos = d
+    replay = u_agent.size > 0
+    grids, offsets, values = tiles
     dx, dy = directions(m)
-    n_act = tiles.grids.size
+    n_act = grids.size
     idx, val = np.empty(n_act, np.int64), np.empty(n_act)
     idx2, val2 = np.empty(n_act, np.int64), np.empty(n_act)
     q = np.empty(m)
@@ -615,26 +627,27 @@ def run_sarsa(m, gamma, alpha, epsilon, lambda_, max_steps, prune, tiles, d, w, 
     total = 0
     for trial in range(costs.size):
         sc = trace_fold(tr, sc, False, prune)
-        x, y = env_reset(d)
-        tile_active(x, y, tiles, idx, val)
+        x, y = env_reset(rng, u_env, pos)
+        tile_active(x, y, grids, offsets, values, idx, val)
         row_values(q, tr, sc, idx, val)
-        a = epsilon_greedy(q, epsilon, d)
+        a = epsilon_greedy(q, epsilon, rng, u_agent, pos, replay)
         cost = 0.0
         t = 0
         while True:
             q_sa = 0.0
             for i in range(n_act):
                 q_sa += trace_read(tr, sc, np.uint64(idx[i] * m + a)) * val[i]
-            x2, y2, r, terminated = noisy_step(x, y, dx[a], dy[a], d)
+            x2, y2, r, terminated = env_step(x, y, dx[a], dy[a],
+                                             *move_noise(rng, z_env, pos, replay))
             t += 1
             cost -= r
             truncated = (not terminated) and t >= max_steps
-            tile_active(x2, y2, tiles, idx2, val2)
+            tile_active(x2, y2, grids, offsets, values, idx2, val2)
             q_next = 0.0
             a2 = 0
             if not terminated:
                 row_values(q, tr, sc, idx2, val2)
-                a2 = epsilon_greedy(q, epsilon, d)
+                a2 = epsilon_greedy(q, epsilon, rng, u_agent, pos, replay)
                 q_next = q[a2]
             delta = r + gamma * q_next - q_sa
             for i in range(n_act):

@@ -6,7 +6,8 @@ r))``: the kernel's generator state comes from it, and so does the leaf
 permutation of ``btac-random``. Runs are therefore independent of one another,
 of the task split and of ``jobs``: the same seed gives the same costs, bit for
 bit, with 1 or 8 threads. Tasks are chunks of runs of one (algorithm, m); the
-kernels release the GIL, so threads run them in parallel.
+kernels release the GIL, so threads run them in parallel. The learners' values come from
+``PuddleSettings`` (sec. 4) through ``SweepSettings``.
 """
 from concurrent.futures import as_completed, ThreadPoolExecutor
 from dataclasses import dataclass
@@ -19,6 +20,7 @@ from btac_ros.core.tile_coding import TileCoder
 from btac_ros.core.tree_policy import ordered_tree, random_tree
 from btac_ros.puddle import ALGORITHMS, kernels, traces
 from btac_ros.puddle.env import MAX_EPISODE_STEPS
+
 _ALGORITHM_KEY = {name: i for i, name in enumerate(ALGORITHMS)}
 
 

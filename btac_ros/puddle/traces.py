@@ -261,21 +261,19 @@ def new_packed_trace(w0):
 @njit(**JIT)
 def packed_read(pt, sc, p):
     """``trace_read`` of row p: w_t = w_0 + S_{t-1} E_{t-1} - H_{t-1}."""
-    T = pt.T
-    return T[p, 0] + sc.S * T[p, 1] - T[p, 2]
+    return pt.T[p, 0] + sc.S * pt.T[p, 1] - pt.T[p, 2]
 
 
 @njit(**JIT)
 def packed_add(pt, sc, p, phi):
     """``trace_add`` of row p: E += phi c^-t, H += phi c^-t S_{t-1}; list p as live."""
-    T, live_idx, n_live = pt
     g = phi * sc.c_neg_t
-    T[p, 1] += g
-    T[p, 2] += g * sc.S
-    k = n_live[0]
-    live_idx[k] = p
-    n_live[0] = k + 1 - np.int64(T[p, 3])
-    T[p, 3] = 1.0
+    pt.T[p, 1] += g
+    pt.T[p, 2] += g * sc.S
+    k = pt.n_live[0]
+    pt.live_idx[k] = p
+    pt.n_live[0] = k + 1 - np.int64(pt.T[p, 3])
+    pt.T[p, 3] = 1.0
 
 
 @njit(**JIT)

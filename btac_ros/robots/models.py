@@ -75,6 +75,12 @@ class RobotModel:
 #   -> (7, 7) twist onto a skid -> (2, 7) straighten (pushes the front box forward)
 #   -> then the same with the opposite twist: (2, 4) (7, 4) (7, 0) (2, 0).
 #   Alternating the twist direction cancels the yaw each half of the cycle adds.
+# Robot C: joints (hip, knee) of the legs front-left, front-right, rear-left, rear-right; hip
+#   + = foot forward, knee + = foot up (knee 0..3 press the foot down, 4..7 lift it).
+#   A trot: each step one diagonal pair presses down and swings back (hip 1, knee 1) while
+#   the other lifts and swings forward (hip 6, knee 4); the pairs swap every step.
+#   Physics at 120 Hz (half the cost per step of 240 Hz) with contact ERP 0.5, which keeps
+#   the pressed feet within 2.5 mm of the floor surface at that rate.
 MODELS = {
     'a': RobotModel(
         'a', 'box body with a two-link arm (shoulder, elbow)', URDF_DIR / 'robot_a.urdf',

@@ -321,7 +321,7 @@ class LearnerNode:
         command, reward, pulses = ctl.act(count, angles)
         if ctl.encoder.jumps != jumps:
             self._bad('encoder_jump', 'wheel_encoder')
-        self._cmd.data = array.array('d', command)
+        self._cmd.data = array.array('d', command.tolist())
         self.pub_cmd.publish(self._cmd)
         now = time.monotonic()
         self.stats.command(t0, now, command)

@@ -54,6 +54,9 @@ def run_node(argv, name, params, config_cls, build, prog):
         except (ConfigError, CheckpointError, ValueError) as exc:
             sys.stderr.write(f'{name}: {exc}\n')
             return 2
+        # The events executor costs the least per message. Its timers do not follow sim
+        # time, so the nodes use only wall-clock timers; a realtime learner under sim time
+        # steps on /clock messages instead (btac_ros.control.clocking).
         executor = EventsExecutor()
         executor.add_node(node)
         # Everything built so far (modules, the node) lives until exit: move it out of the

@@ -1,9 +1,10 @@
-"""Simulator node: a PyBullet crawler (Robot A or B) behind the robot's topic contract.
+"""Simulator node: a PyBullet crawler (any robot of ``btac_ros.robots``) behind the topic contract.
 
-Publishes ``joint_states`` (sensor_msgs/JointState, rad), ``wheel_encoder`` (std_msgs/Int32,
-cumulative pulses wrapped to ``encoder_bits``), ``/clock`` (lockstep) and ``/diagnostics``;
-subscribes ``forward_position_controller/commands`` (std_msgs/Float64MultiArray, target
-angles in the order joint1, joint2). Service ``~/reset`` (std_srvs/Trigger).
+Publishes ``joint_states`` (sensor_msgs/JointState, rad, the robot's N joints),
+``wheel_encoder`` (std_msgs/Int32, cumulative pulses wrapped to ``encoder_bits``), ``/clock``
+(lockstep) and ``/diagnostics``; subscribes ``forward_position_controller/commands``
+(std_msgs/Float64MultiArray, N target angles in the order of the robot's joint names).
+Service ``~/reset`` (std_srvs/Trigger).
 
 Lockstep: each accepted command advances exactly one control period of simulated time,
 then joint states (stamped with the simulated time), encoder and /clock are published, in
@@ -22,6 +23,7 @@ from btac_ros.control.lockstep import CommandGate, parse_tag
 
 NAME = 'simulator'
 THROTTLE = 5.0
+CPU_EVERY = 64  # steps between readings of the process CPU time
 COUNTERS = (inputs.WRONG_LENGTH, inputs.NON_FINITE, inputs.OUT_OF_LIMITS, 'ignored_commands',
             'republished', 'resets')
 
@@ -76,7 +78,8 @@ class SimulatorNode:
             self._wall0 = time.monotonic()
             self._substeps_done = 0
             node.create_timer(1.0 / cfg.publish_rate, self._on_realtime, clock=steady)
-        self.log.info(f'robot {cfg.robot}, {cfg.mode}, control period {cfg.control_period} s')
+        self.log.info(f'robot {cfg.robot} ({len(self._js.name)} joints {self._js.name}), '
+                      f'{cfg.mode}, control period {cfg.control_period} s')
 
     # -- publishing ----------------------------------------------------------------------
     def _stamp(self):
@@ -91,7 +94,7 @@ class SimulatorNode:
         else:
             ns = None
             self._js.header.stamp = self.node.get_clock().now().to_msg()
-        self._js.position = array.array('d', self.sim.joint_positions())
+        self._js.position = array.array('d', self.sim.joint_positions().tolist())
         self._enc.data = wrap_count(self.sim.encoder_count(), self.cfg.encoder_bits)
         self.pub_js.publish(self._js)
         self.pub_enc.publish(self._enc)
@@ -135,10 +138,11 @@ class SimulatorNode:
             return
         self.sim.step_period(angles)
         self.steps += 1
-        cpu = time.process_time()
-        if self.steps == 1:
-            self._cpu_first = cpu
-        self._cpu_last = cpu
+        if self.steps % CPU_EVERY == 1:  # a system call: read now and then
+            cpu = time.process_time()
+            if self.steps == 1:
+                self._cpu_first = cpu
+            self._cpu_last, self._cpu_steps = cpu, self.steps - 1
         self._publish()
 
     def _srv_reset(self, request, response):
@@ -157,7 +161,8 @@ class SimulatorNode:
         level = 'WARN' if self.counters.take_new() else 'OK'
         message = 'bad commands in the last period (see counters)' if level == 'WARN' \
             else 'running'
-        values = {'robot': self.cfg.robot, 'mode': self.cfg.mode, 'steps': self.steps,
+        values = {'robot': self.cfg.robot, 'joints': len(self._js.name), 'mode': self.cfg.mode,
+                  'steps': self.steps,
                   'sim_time': f'{self.sim.sim_time:.3f}', **self.counters}
         self.pub_diag.publish(diagnostic_array(
             self.node.get_clock().now().to_msg(),
@@ -165,9 +170,9 @@ class SimulatorNode:
 
     def close(self):
         """Log the step count and CPU time spent stepping; disconnect the physics client."""
-        if self.steps > 1:
-            self.log.info(f'stepped {self.steps} commands; CPU from the first to the last: '
-                          f'{self._cpu_last - self._cpu_first:.3f} s')
+        if self.steps > CPU_EVERY:
+            self.log.info(f'stepped {self.steps} commands; CPU over {self._cpu_steps} steps '
+                          f'after the first: {self._cpu_last - self._cpu_first:.3f} s')
         self.sim.close()
 
 

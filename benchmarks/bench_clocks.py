@@ -77,7 +77,8 @@ def main(argv=None):
         iv, age = summary['interval_ms'], summary['observation_age_ms']
         line = (f'  {name}: {result["once"]} of {result["periods"]} periods stepped once '
                 f'({100 * result["once"] / result["periods"]:.1f} %), {result["twice"]} '
-                f'twice, {result["missed"]} missed, {result["bad_claims"]} late or early')
+                f'twice, {result["missed"]} missed, {result["bad_claims"]} from the future, '
+                f'{result["late"]} more than a period late')
         if iv['n']:
             line += (f'; command interval p50 {iv["p50"]:.2f} ms, p99 {iv["p99"]:.2f} ms, '
                      f'max {iv["max"]:.2f} ms')

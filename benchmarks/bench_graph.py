@@ -34,26 +34,27 @@ HERE = pathlib.Path(__file__).resolve().parent
 
 
 def in_process_ms(robot, steps, seed, repeats=3):
-    """Return the median ms per step of robot + learner in one process (no ROS)."""
+    """Return the median (wall ms, CPU ms) per step of robot + learner in one process."""
     from btac_ros.control.config import LearnerConfig
     from btac_ros.control.controller import LearningController
     from btac_ros.control.encoder import wrap_count
     from btac_ros.robots.crawler import CrawlerSim, default_servo
     servo = default_servo(robot)
     sim_seed, learner_seed = graph.seeds(seed)
-    times = []
+    times, cpus = [], []
     for _ in range(repeats):
         sim = CrawlerSim(robot, control_period=0.2, servo=servo, seed=sim_seed)
         ctl = LearningController(LearnerConfig(
             joints=sim.joint_names, positions=servo.positions, joint_low=servo.low,
             joint_high=servo.high, seed=learner_seed))
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         for _ in range(steps):
             command, _, _ = ctl.act(wrap_count(sim.encoder_count(), 32), sim.joint_positions())
             sim.step_period(command)
         times.append((time.perf_counter() - t0) / steps * 1e3)
+        cpus.append((time.process_time() - c0) / steps * 1e3)
         sim.close()
-    return statistics.median(times)
+    return statistics.median(times), statistics.median(cpus)
 
 
 def pingpong_ms(rounds, joints):
@@ -98,19 +99,20 @@ def main(argv=None):
     args = parser.parse_args(argv)
     out = pathlib.Path(args.out or tempfile.mkdtemp(prefix='bench_graph_'))
     load_before = os.getloadavg()
-    inproc = in_process_ms(args.robot, 1000, args.seed)
+    inproc, inproc_cpu = in_process_ms(args.robot, 1000, args.seed)
     wall_short, _, _ = graph_run(args.robot, args.short, args.seed, out / 'short')
     wall_long, info, sim_ms = graph_run(args.robot, args.long, args.seed, out / 'long')
     joints = len(info['joints'])
     pong = pingpong_ms(args.rounds, joints)
-    inproc_after = in_process_ms(args.robot, 1000, args.seed)
+    inproc_after, inproc_cpu_after = in_process_ms(args.robot, 1000, args.seed)
     marginal = (wall_long - wall_short) / (args.long - args.short) * 1e3
     inproc_ms = (inproc + inproc_after) / 2
+    inproc_cpu_ms = (inproc_cpu + inproc_cpu_after) / 2
     lat = info['latency_ms']
     print(f'bench_graph: robot {args.robot} ({joints} joints), lockstep, 2 processes')
     print(f'  in-process step (robot + learner, no ROS): {inproc_ms:.3f} ms '
           f'({inproc:.3f} before, {inproc_after:.3f} after the graph runs) -> '
-          f'{1e3 / inproc_ms:.0f} steps/s')
+          f'{1e3 / inproc_ms:.0f} steps/s; CPU {inproc_cpu_ms:.3f} ms per step')
     print(f'  marginal graph step ({args.long} - {args.short} steps): {marginal:.3f} ms -> '
           f'{1e3 / marginal:.0f} steps/s; ratio to in-process {marginal / inproc_ms:.2f} '
           '(target <= 1.6, or >= 400 steps/s)')
@@ -126,8 +128,10 @@ def main(argv=None):
           f'p90 {lat["p90"]:.3f} ms, p99 {lat["p99"]:.3f} ms, max {lat["max"]:.3f} ms')
     if sim_ms is not None:
         learner_ms = info['cpu_stepping_s'] / max(info['cpu_steps'], 1) * 1e3
+        both = sim_ms + learner_ms
         print(f'  CPU per step while stepping: simulator {sim_ms:.3f} ms, learner '
-              f'{learner_ms:.3f} ms')
+              f'{learner_ms:.3f} ms, together {both:.3f} ms = {both / inproc_cpu_ms:.2f} x the '
+              'in-process CPU per step (what the nodes add, apart from waiting on each other)')
     print(f'  load average before/after (1 min): {load_before[0]:.2f} / '
           f'{os.getloadavg()[0]:.2f} on {os.cpu_count()} cores')
     print(f'  run folder: {out}')

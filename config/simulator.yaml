@@ -7,8 +7,8 @@ simulator:
     mode: lockstep
     # simulated s per command in lockstep
     control_period: 0.2
-    # physics rate in Hz
-    physics_hz: 240.0
+    # physics rate in Hz (0 = the robot's own: 240 for A and B, 120 for C)
+    physics_hz: 0.0
     # servo speed limit in rad/s (0 = the robot's default)
     servo_speed: 0.0
     # seed of the start pose

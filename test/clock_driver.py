@@ -12,10 +12,11 @@ Modes:
   lockstep  the project's lockstep protocol: one observation, one tagged command, one period
 
 A realtime learner labels each command ``period:<k>``. A command counts for period k if the
-driver's clock is in period k or k + 1 when it arrives (never earlier: that would be a
-command from the future). In lockstep the period is the observation the tag answers.
-After ``--periods`` periods from the first command the driver writes a JSON result
-(per-period counts: stepped once, twice or more, missed; bad claims) and exits.
+driver's clock is in period k or later when it arrives (earlier would be a command from the
+future: ``bad_claims``); arriving after period k + 1 has begun counts as ``late`` too. In
+lockstep the period is the observation the tag answers. After ``--periods`` periods from
+the first command the driver writes a JSON result (per-period counts: stepped once, twice or
+more, missed; bad and late claims) and exits.
 
 Run: python test/clock_driver.py --mode gated --periods 1000 --out result.json
 """
@@ -53,6 +54,7 @@ class Driver:
         self.names = [f'joint{j + 1}' for j in range(args.joints)]
         self.per_period = {}  # period -> commands counted for it
         self.bad_claims = 0
+        self.late = 0
         self.first = None
         self.pub_clock = node.create_publisher(Clock, '/clock', RELIABLE)
         self.pub_js = node.create_publisher(JointState, 'joint_states', RELIABLE)
@@ -76,10 +78,12 @@ class Driver:
             ok = claim == current
         else:
             claim = int(label.split(':', 1)[1]) if label.startswith('period:') else None
-            ok = claim is not None and current - 1 <= claim <= current
+            ok = claim is not None and claim <= current
         if not ok:
             self.bad_claims += 1
             return
+        if claim < current - 1:
+            self.late += 1
         if self.first is None:
             self.first = claim
         self.per_period[claim] = self.per_period.get(claim, 0) + 1
@@ -107,7 +111,8 @@ class Driver:
         counts = [self.per_period.get(k, 0) for k in range(first, first + self.args.periods)]
         return {'mode': self.args.mode, 'periods': len(counts),
                 'once': sum(c == 1 for c in counts), 'twice': sum(c > 1 for c in counts),
-                'missed': sum(c == 0 for c in counts), 'bad_claims': self.bad_claims}
+                'missed': sum(c == 0 for c in counts), 'bad_claims': self.bad_claims,
+                'late': self.late}
 
 
 def run(driver, executor, args):

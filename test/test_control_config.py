@@ -76,7 +76,7 @@ def test_a_flat_actor_over_the_memory_limit_is_refused_naming_the_estimate():
     assert 'estimated' in str(err.value) and 'MB' in str(err.value)
 
 
-@pytest.mark.parametrize('name, value', [('robot', 'z'), ('mode', 'x'), ('physics_hz', 0.0),
+@pytest.mark.parametrize('name, value', [('robot', 'z'), ('mode', 'x'), ('physics_hz', -1.0),
                                          ('control_period', 0.201), ('servo_speed', -1.0),
                                          ('encoder_bits', 64), ('publish_rate', float('inf')),
                                          ('seed', 1.5)])
@@ -104,3 +104,9 @@ def test_learner_hash_covers_shape_fields_only():
 def test_metres_per_pulse_is_the_paper_wheel():
     # 3 cm wheel, 200 pulses per revolution: 1000 pulses are about 47 cm (paper: "about 50").
     assert LearnerConfig().metres_per_pulse * 1000 == pytest.approx(0.4712, abs=1e-4)
+
+
+def test_simulator_physics_rate_defaults_to_the_robots_own():
+    assert SimulatorConfig(robot='a').physics_hz == 240.0
+    assert SimulatorConfig(robot='c').physics_hz == 120.0
+    assert SimulatorConfig(robot='c', physics_hz=240.0).physics_hz == 240.0

@@ -174,3 +174,14 @@ def test_relayed_udp_frames_lose_their_partial_checksum():
     assert hosts._no_udp_checksum(fragment) == fragment
     arp = bytes(12) + b'\x08\x06' + bytes(28)
     assert hosts._no_udp_checksum(arp) == arp
+
+
+def test_one_host_is_a_namespace_with_only_loopback():
+    with hosts.OneHost() as net:
+        (name,) = hosts.our_namespaces()
+        assert net.argv(['true'], 'robot') == net.argv(['true'], 'learner') == [
+            'ip', 'netns', 'exec', name, 'true']
+        links = ip_json(name, 'link', 'show')
+        assert [x['ifname'] for x in links] == ['lo'] and 'UP' in links[0]['flags']
+        assert net.env({'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}) == {
+            'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}

@@ -15,7 +15,8 @@ def _tool(name):
 
 
 def test_ruff_clean():
-    paths = [p for p in ('btac_ros', 'test', 'benchmarks', 'tools', 'setup.py') if (ROOT / p).exists()]
+    paths = [p for p in ('btac_ros', 'test', 'benchmarks', 'tools', 'setup.py')
+             if (ROOT / p).exists()]
     result = subprocess.run([_tool('ruff'), 'check', '--no-cache', *paths],
                             cwd=ROOT, capture_output=True, text=True)
     assert result.returncode == 0, result.stdout + result.stderr

@@ -2,12 +2,12 @@
 import numpy as np
 import pytest
 
-from btac_ros.puddle import dp as puddle_dp
+from btac_ros.puddle import dp
 
 
 @pytest.fixture(scope='module')
 def coarse():
-    return {m: puddle_dp.PuddleSolution(m, n=41) for m in (4, 16)}
+    return {m: dp.PuddleSolution(m, n=41) for m in (4, 16)}
 
 
 def test_dp_value_matches_greedy_rollout(coarse):
@@ -35,24 +35,24 @@ def test_q_values_see_the_puddle(coarse):
 
 def test_cache_round_trip(tmp_path, monkeypatch):
     calls = []
-    real = puddle_dp.PuddleSolution
+    real = dp.PuddleSolution
 
     def counting(m, n):
         calls.append(m)
         return real(m, n)
 
-    monkeypatch.setattr(puddle_dp, 'PuddleSolution', counting)
-    first = puddle_dp.optimal_costs([4, 6], n=21, cache_dir=tmp_path)
-    second = puddle_dp.optimal_costs([6, 4], n=21, cache_dir=tmp_path)
+    monkeypatch.setattr(dp, 'PuddleSolution', counting)
+    first = dp.optimal_costs([4, 6], n=21, cache_dir=tmp_path)
+    second = dp.optimal_costs([6, 4], n=21, cache_dir=tmp_path)
     assert calls == [4, 6]
     assert first == pytest.approx(second, rel=1e-6)
     csv_file, = tmp_path.glob('puddle_optimum_n21_*.csv')
-    assert puddle_dp.SOURCE_STAMP.hex()[:16] in csv_file.name
+    assert dp.SOURCE_STAMP.hex()[:16] in csv_file.name
     assert csv_file.read_text().startswith('actions,optimal_cost')
 
 
 def test_bad_arguments():
     with pytest.raises(ValueError, match='number of actions'):
-        puddle_dp.PuddleSolution(1)
+        dp.PuddleSolution(1)
     with pytest.raises(ValueError, match='grid size'):
-        puddle_dp.PuddleSolution(4, n=5)
+        dp.PuddleSolution(4, n=5)

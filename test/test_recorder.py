@@ -1,9 +1,12 @@
 """Recording: a 500-step `btac graph --bag` run read back, `btac plot` on it, SIGTERM, kill -9."""
+import contextlib
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 import numpy as np
@@ -12,7 +15,7 @@ import yaml
 
 from btac_ros.cli import main as btac
 from btac_ros.control import bag
-from btac_ros.experiments import graph, plot
+from btac_ros.experiments import graph, hosts, plot
 from ros_helpers import child_env, fresh_domain, InProcess, node_argv, wait_for
 
 pytestmark = pytest.mark.timeout(180)
@@ -20,11 +23,21 @@ STEPS = 500
 COMMANDS = '/forward_position_controller/commands'
 
 
+def isolated():
+    """Return a namespace of its own where possible.
+
+    The recorder records every process of its domain: another session on the machine with
+    the same domain would be in the bag.
+    """
+    return hosts.OneHost() if hosts.unavailable() is None else contextlib.nullcontext()
+
+
 @pytest.fixture(scope='module')
 def run500(tmp_path_factory):
     out = tmp_path_factory.mktemp('graph_bag')
-    code, _ = graph.run_graph('a', STEPS, 5, out, progress=False, domain_id=fresh_domain(),
-                              bag=True)
+    with isolated() as net:
+        code, _ = graph.run_graph('a', STEPS, 5, out, progress=False, domain_id=fresh_domain(),
+                                  bag=True, net=net)
     assert code == 0, (out / 'learner.log').read_text()
     return out
 
@@ -94,6 +107,27 @@ def test_plot_of_the_bag_ends_at_the_summary_distance(run500, capsys):
     assert f'distance {summary["distance_m"] * 100:.4f} cm at step {STEPS}' in printed
 
 
+def test_a_frozen_recorder_does_not_hold_up_the_learner(tmp_path):
+    frozen = {}
+
+    def on_step(done):
+        if done >= 100 and not frozen:
+            text = (tmp_path / 'recorder.log').read_text()
+            pid = int(re.search(r'\(pid (\d+)\)', text).group(1))
+            os.kill(pid, signal.SIGSTOP)
+            frozen.update(pid=pid, at=done)
+            threading.Timer(2.0, lambda: frozen.update(
+                thawed=graph.StepCounter(tmp_path / 'steps.csv').poll())).start()
+            threading.Timer(2.0, os.kill, (pid, signal.SIGCONT)).start()
+    with isolated() as net:
+        code, _ = graph.run_graph('a', 1500, 5, tmp_path, progress=False,
+                                  domain_id=fresh_domain(), bag=True, on_step=on_step, net=net)
+    assert code == 0 and frozen, (tmp_path / 'learner.log').read_text()
+    # Steps went on while the recorder was stopped (SIGSTOP) for 2 s.
+    assert frozen['thawed'] > frozen['at'] + 100
+    assert (tmp_path / 'bag' / 'metadata.yaml').exists()
+
+
 def test_sigterm_to_btac_record_closes_the_bag_of_a_topic_found_in_the_graph(tmp_path):
     from rclpy.qos import DurabilityPolicy, QoSProfile
     from std_msgs.msg import Float64
@@ -137,14 +171,15 @@ def test_kill_9_leaves_a_bag_readable_up_to_its_last_chunk(tmp_path):
     domain = fresh_domain()
     out = tmp_path / 'bag'
     flush = 0.3
-    argv = node_argv('recorder_node', out=out, flush_interval=flush)
+    argv = node_argv('recorder_node', out=out, flush_interval=flush,
+                     topics="['/btac_test/kill9']")
     log = open(tmp_path / 'recorder.log', 'w')
     proc = subprocess.Popen(argv, env=child_env(domain, tmp_path), stdout=log,
                             stderr=subprocess.STDOUT, start_new_session=True)
     log.close()
     g = InProcess(domain)
     try:
-        pub = g.node('learner').create_publisher(Float64, '~/reward', 10)
+        pub = g.node('values').create_publisher(Float64, '/btac_test/kill9', 10)
         wait_for(lambda: pub.get_subscription_count() > 0, 30, g.spin, 'the recorder')
         g.spin_for(0.5)
         for i in range(100):
@@ -168,7 +203,7 @@ def test_kill_9_leaves_a_bag_readable_up_to_its_last_chunk(tmp_path):
         McapReader(mcap).open()
     assert btac(['plot', str(out)]) == 2  # points to --recover
     assert btac(['record', '--recover', str(out)]) == 0
-    got = [m.data for _, m in bag.read_topics(out)['/learner/reward'][1]]
+    got = [m.data for _, m in bag.read_topics(out)['/btac_test/kill9'][1]]
     assert 100 <= len(got) <= 200
     assert got == [float(i) for i in range(len(got))]
     info = yaml.safe_load((out / 'metadata.yaml').read_text())['rosbag2_bagfile_information']

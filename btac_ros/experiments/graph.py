@@ -220,7 +220,8 @@ def run_graph(robot, steps, seed, out, realtime=False, algorithm='btac', timeout
             # The learner first, matched by the recorder before the simulator starts: the
             # bag has every command, reward and distance from the first step.
             learner = start(launch(learner_argv, 'learner'), env, out / 'learner.log')
-            record.wait_ready(recorder, out / 'recorder.log', topics=record.LEARNER_TOPICS)
+            record.wait_ready(recorder, out / 'recorder.log', topics=record.LEARNER_TOPICS,
+                              others={'learner': learner})
         sim = start(launch(sim_argv, 'robot'), env, out / 'simulator.log')
         if learner is None:
             learner = start(launch(learner_argv, 'learner'), env, out / 'learner.log')

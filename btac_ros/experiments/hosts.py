@@ -43,7 +43,7 @@ PREFIX = 'btac'
 ADDRESSES = {'robot': '10.213.0.1', 'learner': '10.213.0.2'}
 NETMASK = 24
 MULTICAST = '224.0.0.0/4'
-_NAME = re.compile(rf'^{PREFIX}(\d+)[a-z]*[rlm]$')
+_NAME = re.compile(rf'^{PREFIX}(\d+)[a-z]*[rlmi]$')
 
 
 def _ip(*args, check=True):
@@ -197,7 +197,7 @@ class TwoHosts:
                 self._relay.kill()
                 self._relay.wait()
                 self._relay = None
-            for ns in (*self.ns.values(), *([self.middle] if self.middle else [])):
+            for ns in {*self.ns.values(), *([self.middle] if self.middle else [])}:
                 _ip('netns', 'del', ns, check=False)
             self._up = False
 
@@ -277,6 +277,34 @@ class TwoHosts:
         for role in self.ROLES:
             subprocess.run(['ip', 'netns', 'exec', self.ns[role], 'tc', 'qdisc', 'del', 'dev',
                             self.dev[role], 'root'], capture_output=True, text=True)
+
+
+class OneHost(TwoHosts):
+    """Every process in one namespace of its own, with only ``lo``.
+
+    A run in it is seen and disturbed by no other ROS process on the machine, e.g. a test
+    beside other sessions that happen to use the same ``ROS_DOMAIN_ID``. Discovery stays as
+    the caller set it.
+    """
+
+    def __init__(self):
+        super().__init__()
+        name = self.ns['robot'][:-1] + 'i'
+        self.ns = dict.fromkeys(self.ROLES, name)
+        self.dev = {}
+
+    def _setup(self):
+        self._up = True
+        _ip('netns', 'add', self.ns['robot'])
+        _ip('-n', self.ns['robot'], 'link', 'set', 'lo', 'up')
+
+    @staticmethod
+    def env(env):
+        """Return ``env`` unchanged (one host: loopback discovery works as it is)."""
+        return dict(env)
+
+    def link(self, up):
+        raise RuntimeError('one host has no link to cut')
 
 
 def network(hosts):

@@ -48,10 +48,11 @@ def recorder_argv(out, topics=()):
     return argv
 
 
-def wait_ready(proc, log_path, timeout=30.0, topics=()):
+def wait_ready(proc, log_path, timeout=30.0, topics=(), others=None):
     """Wait until the recorder's log shows its subscriptions (and ``topics`` matched).
 
-    RuntimeError if the recorder exits or ``timeout`` s pass first.
+    RuntimeError if the recorder or one of ``others`` ({name: process}) exits, or
+    ``timeout`` s pass first.
     """
     deadline = time.monotonic() + timeout
     path = pathlib.Path(log_path)
@@ -63,8 +64,13 @@ def wait_ready(proc, log_path, timeout=30.0, topics=()):
         if proc.poll() is not None:
             raise RuntimeError(f'the recorder exited with code {proc.returncode} '
                                f'(see {path})')
+        for name, other in (others or {}).items():
+            if other.poll() is not None:
+                raise RuntimeError(f'the {name} exited with code {other.returncode} '
+                                   f'(see {path.with_name(name + ".log")})')
         if time.monotonic() > deadline:
-            raise RuntimeError(f'the recorder did not start within {timeout:.0f} s '
+            what = f'match {", ".join(topics)}' if topics else 'start'
+            raise RuntimeError(f'the recorder did not {what} within {timeout:.0f} s '
                                f'(see {path})')
         time.sleep(0.05)
 

@@ -6,7 +6,7 @@
 from dataclasses import dataclass
 
 from btac_ros.core.settings import check, is_finite_number, PAPER_TASK, param_table, setting
-from btac_ros.robots.models import ROBOTS
+from btac_ros.robots.models import model, ROBOTS
 
 MODES = ('lockstep', 'realtime')
 
@@ -21,7 +21,8 @@ class SimulatorConfig:
                                     'wall-clock physics')
     control_period: float = setting(PAPER_TASK.control_period,
                                     'simulated s per command in lockstep')
-    physics_hz: float = setting(240.0, 'physics rate in Hz')
+    physics_hz: float = setting(0.0, "physics rate in Hz (0 = the robot's own: 240 for A and B, "
+                                     '120 for C)')
     servo_speed: float = setting(0.0, "servo speed limit in rad/s (0 = the robot's default)")
     seed: int = setting(0, 'seed of the start pose')
     publish_rate: float = setting(50.0, 'realtime: joint_states and encoder rate in Hz')
@@ -32,6 +33,8 @@ class SimulatorConfig:
     def __post_init__(self):
         check(self.robot in ROBOTS, 'robot',
               f'must be one of {", ".join(map(repr, ROBOTS))}, got {self.robot!r}')
+        if self.physics_hz == 0:
+            object.__setattr__(self, 'physics_hz', model(self.robot).physics_hz)
         check(self.mode in MODES, 'mode',
               f'must be one of {", ".join(map(repr, MODES))}, got {self.mode!r}')
         for name in ('control_period', 'physics_hz', 'publish_rate', 'idle_republish'):

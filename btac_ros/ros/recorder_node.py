@@ -10,6 +10,7 @@ topic's offered QoS profiles are recorded. SIGINT/SIGTERM close the bag (summary
 last written chunk.
 """
 import importlib
+import os
 import sys
 import time
 
@@ -76,7 +77,7 @@ class RecorderNode:
         node.create_timer(MATCH_PERIOD, self._on_match_timer, clock=steady)
         self._cpu0 = time.process_time()
         self.log.info(f'{READY} {cfg.out}: {len(self.types)} topics subscribed, '
-                      f'{len(self.pending)} waiting for a publisher')
+                      f'{len(self.pending)} waiting for a publisher (pid {os.getpid()})')
 
     def _subscribe(self, topic, msgtype, reliable, transient_local):
         from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy

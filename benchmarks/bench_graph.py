@@ -58,7 +58,7 @@ def in_process_ms(robot, steps, seed, repeats=3):
 
 
 def pingpong_ms(rounds, joints):
-    """Return ms per round trip of the bare two-process ping-pong (None if it failed)."""
+    """Return (wall ms, sim-role CPU ms) per round trip of the bare ping-pong, or None."""
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
                ROS_DOMAIN_ID=str(random.SystemRandom().randint(1, 90)),
                ROS_LOG_DIR=tempfile.mkdtemp(prefix='pingpong_log_'))
@@ -72,8 +72,8 @@ def pingpong_ms(rounds, joints):
                              text=True, timeout=300)
     finally:
         graph.stop(learner)
-    found = re.search(r'\(([\d.]+) ms each\)', out.stdout)
-    return float(found.group(1)) if found else None
+    found = re.search(r'\(([\d.]+) ms each\); sim-role CPU ([\d.]+) ms', out.stdout)
+    return (float(found.group(1)), float(found.group(2))) if found else None
 
 
 def graph_run(robot, steps, seed, out):
@@ -119,9 +119,10 @@ def main(argv=None):
     print(f'  stepping rate of the {args.long}-step run (first to last step): '
           f'{info["steps_per_s"]:.0f} steps/s')
     if pong is not None:
+        pong, pong_cpu = pong
         print(f'  ping-pong (same messages and QoS, no physics, no learning): {pong:.3f} ms '
-              f'per round trip -> {1e3 / pong:.0f}/s; graph step - in-process step = '
-              f'{marginal - inproc_ms:.3f} ms of which the bare exchange is {pong:.3f} ms')
+              f'per round trip -> {1e3 / pong:.0f}/s (simulator-side CPU {pong_cpu:.3f} ms); '
+              f'graph step - in-process step = {marginal - inproc_ms:.3f} ms')
     else:
         print('  ping-pong: failed')
     print(f'  learner observation-to-command latency (n={lat["n"]}): p50 {lat["p50"]:.3f} ms, '

@@ -50,10 +50,12 @@ def sim(node, executor, args):
     def on_command(msg):
         state['n'] += 1
         if state['n'] == WARMUP:
-            state['t0'] = time.monotonic()
+            state['t0'], state['c0'] = time.monotonic(), time.process_time()
         if state['n'] >= args.rounds + WARMUP:
             rate = args.rounds / (time.monotonic() - state['t0'])
-            print(f'{rate:.1f} round trips/s ({1e3 / rate:.3f} ms each)', flush=True)
+            cpu = (time.process_time() - state['c0']) / args.rounds * 1e3
+            print(f'{rate:.1f} round trips/s ({1e3 / rate:.3f} ms each); sim-role CPU '
+                  f'{cpu:.3f} ms per round trip', flush=True)
             done.set_result(rate)
             return
         publish()

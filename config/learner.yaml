@@ -17,7 +17,7 @@ learner:
     algorithm: btac
     # 'alternating' (sec. 5: joint 1, 2, ..., N, 1, ...), 'sequential' or 'factored' (one tree per joint, sec. 6)
     tree_layout: alternating
-    # state features: 'tiles' (Fig. 6 grids 1..7 over all joints), 'hashed' or 'pairs'; 'auto' = tiles for up to 2 joints, else hashed
+    # state features: 'tiles' (Fig. 6 grids 1..7 over all joints), 'hashed' or 'pairs'; 'auto' = tiles for up to 2 joints, else pairs
     state_coding: auto
     # state input: 'commanded' position (sec. 5) or 'measured' joint angles
     state: commanded

@@ -118,3 +118,21 @@ def test_make_coder_names_and_auto():
 def test_bad_input(call, match):
     with pytest.raises(ValueError, match=match):
         call()
+
+
+@pytest.mark.parametrize('name', ['hashed', 'pairs'])
+def test_nd_coders_of_the_factory_have_unit_norm_and_the_paper_tiles_keep_fig6(name):
+    coder = make_coder(name, (8,) * 8)
+    for s in (np.zeros(8), np.full(8, 0.5), np.linspace(0.0, 1.0, 8)):
+        _, val = coder.active(s)
+        assert np.dot(val, val) == pytest.approx(1.0)
+    _, val = make_coder('auto', 2).active(np.array([0.3, 0.6]))
+    assert val.sum() == pytest.approx(1.0) and np.dot(val, val) == pytest.approx(4676 / 140 ** 2)
+
+
+def test_factory_pairs_coding_is_one_hot_per_pair_plus_a_constant():
+    coder = make_coder('pairs', (8,) * 3)
+    idx_a, _ = coder.active(state_point((0, 1, 2), 8))
+    idx_b, _ = coder.active(state_point((0, 1, 3), 8))
+    # Pairs (0, 1) share their cell (and the constant); pairs (0, 2), (1, 2) differ.
+    assert coder.n_active == 3 * 2 and len(set(idx_a) & set(idx_b)) == 4

@@ -11,10 +11,19 @@ both departures from the paper:
 * ``PairsTileCoder`` ('pairs'): Fig. 6's grids over every pair of joints (i, j), i < j; for
   N = 2 it is exactly ``TileCoder``.
 
+Feature scale (``norm``). Fig. 6's values sum to 1, so in 2-D the squared norm of x is
+sum_k (k^2 / 140)^2 = 0.24, and a learning rate alpha moves V(s) by 0.24 alpha delta. The
+N-d coders spread that sum over many more active features (28 pairs at N = 8), which would
+shrink every step by the same factor (to 0.0085 alpha for 'pairs' over Fig. 6's grids), and
+the learners then do not learn Robot C in 5000 steps. So ``make_coder`` builds them with
+``norm='unit'``: values scaled to ||x||^2 = 1, whatever N (a departure from the paper, whose
+coding is 2-D only; ``norm='sum'`` keeps Fig. 6's convention). docs/robots.md has the measured
+comparison on Robot C.
+
 Every coder keeps ``TileCoder``'s contract: ``n_dims``, ``n_features``, ``n_active`` and
 ``active(s) -> (idx, val)`` with ``idx`` int64, strictly increasing, in [0, n_features), of
-length ``n_active``, and ``val`` float64 (positive, summing to 1); ``features(s)`` is the dense
-vector. States are points of the box [low, high] (default [0, 1]^N), clipped to it.
+length ``n_active``, and ``val`` float64 (positive, the same for every state); ``features(s)``
+is the dense vector. States are points of the box [low, high] (default [0, 1]^N), clipped to it.
 
 ``state_point`` maps joint indices to that box: u_d = (i_d + 0.5) / P_d (see docs/robots.md
 for why +0.5: with 8 positions it keeps the 64 states of two
@@ -30,8 +39,21 @@ from btac_ros.core.validation import check_positive_int
 STATE_CODINGS = ('auto', 'tiles', 'hashed', 'pairs')
 """'tiles': Fig. 6 over all N dims (the paper, N = 2); 'hashed', 'pairs': bounded, N > 2;
 'auto': 'tiles' up to 2 joints, else AUTO_CODING."""
-AUTO_CODING = 'hashed'
+AUTO_CODING = 'pairs'
 """'auto' for N > 2 (docs/robots.md compares the coders on Robot C)."""
+NORMS = ('sum', 'unit')
+"""'sum': values sum to 1 (Fig. 6); 'unit': squared norm 1 (the N-d default)."""
+
+
+def _scaled_values(values, norm):
+    """Return read-only ``values`` rescaled by ``norm`` ('sum' keeps them as they are)."""
+    if norm not in NORMS:
+        raise ValueError(f'norm must be one of {", ".join(NORMS)}, got {norm!r}')
+    values = np.asarray(values, dtype=np.float64)
+    if norm == 'unit':
+        values = values / np.sqrt(np.dot(values, values))
+    values.flags.writeable = False
+    return values
 MAX_TILE_FEATURES = 1 << 20  # a full 'tiles' coding larger than this is refused
 _PRIME = (1 << 61) - 1
 _GOLDEN = 0x9E3779B97F4A7C15
@@ -83,11 +105,11 @@ class HashedTileCoder:
     tiles3 hashes every tiling into one shared table; here each tiling has a block, so the
     active indices are distinct and increasing; collisions stay possible inside a block. The
     active tile of every tiling has value 1 / n_active (values sum to 1, as in Fig. 6's coding;
-    Fig. 6's k^2 weighting is not carried over, it would be r^N here).
+    Fig. 6's k^2 weighting is not carried over, it would be r^N here), rescaled by ``norm``.
     """
 
     def __init__(self, n_dims, resolutions=(2, 4), n_tilings=4, table_size=4096, low=None,
-                 high=None):
+                 high=None, norm='sum'):
         self.n_dims = check_positive_int(n_dims, 'n_dims')
         resolutions = tuple(resolutions) if np.iterable(resolutions) else (resolutions,)
         if not resolutions:
@@ -114,8 +136,7 @@ class HashedTileCoder:
                           for d in range(self.n_dims)] if hashed else
                          [(int(r) + 1) ** d for d in range(self.n_dims)]
                          for g, ((r, _), hashed) in enumerate(zip(self._tilings, self._hashed))]
-        self.values = np.full(self.n_active, 1.0 / self.n_active)
-        self.values.flags.writeable = False
+        self.values = _scaled_values(np.full(self.n_active, 1.0 / self.n_active), norm)
 
     def tile_coords(self, s):
         """Return int64[n_active, N]: the tile coordinates c_d of ``s`` in every tiling."""
@@ -148,11 +169,12 @@ class PairsTileCoder:
 
     Pair p = (i, j) has the block of ``TileCoder(grids)`` over (s_i, s_j) at offset p * block
     (block = sum_k k^2, 140 by default); the values are ``TileCoder``'s (k^2 / block) divided by
-    the number of pairs, so they sum to 1. For N = 2 this is exactly ``TileCoder(grids)``.
-    The 1x1 grid gives the same constant feature in every pair (kept: it is Fig. 6's).
+    the number of pairs, so they sum to 1, then rescaled by ``norm``. For N = 2 and
+    ``norm='sum'`` this is exactly ``TileCoder(grids)``. The 1x1 grid gives the same constant
+    feature in every pair (kept: it is Fig. 6's).
     """
 
-    def __init__(self, n_dims, grids=(1, 2, 3, 4, 5, 6, 7), low=None, high=None):
+    def __init__(self, n_dims, grids=(1, 2, 3, 4, 5, 6, 7), low=None, high=None, norm='sum'):
         self.n_dims = check_positive_int(n_dims, 'n_dims')
         if self.n_dims < 2:
             raise ValueError(f'pairs coding needs n_dims >= 2, got {n_dims}')
@@ -169,8 +191,8 @@ class PairsTileCoder:
         # idx[p, g] = p * block + offset_g + c_gi + k_g * c_gj (TileCoder's layout, per pair).
         self._base = (np.arange(len(self.pairs))[:, None] * self.block
                       + self._tiles.offsets[None, :])
-        self.values = np.tile(self._tiles.values / len(self.pairs), len(self.pairs))
-        self.values.flags.writeable = False
+        self.values = _scaled_values(
+            np.tile(self._tiles.values / len(self.pairs), len(self.pairs)), norm)
 
     def active(self, s):
         """Return the sparse features (idx int64[n_active] increasing, val float64[n_active])."""
@@ -200,12 +222,14 @@ def resolve_coding(name, n_dims):
 def make_coder(name, joints, **options):
     """Return the state coder ``name`` (one of STATE_CODINGS) over the joints.
 
-    ``joints``: the number of joints N, or the per-joint positions (P_1, ..., P_N) (only
-    their number is used: every coder works on ``state_point``'s unit box).
+    ``joints``: the number of joints N, or the per-joint positions (P_1, ..., P_N) (every
+    coder works on ``state_point``'s unit box).
     'tiles': ``TileCoder(grids=options.get('grids', 1..7))`` over [0, 1]^N (the paper's Fig. 6
     for N = 2; refused above MAX_TILE_FEATURES features); 'hashed':
-    ``HashedTileCoder(N, **options)``; 'pairs': ``PairsTileCoder(N, **options)``; 'auto':
-    ``resolve_coding``.
+    ``HashedTileCoder(N, norm='unit', **options)``; 'pairs': ``PairsTileCoder(N,
+    grids=(1, P), norm='unit', **options)``, P the largest number of positions (default 8):
+    for every pair of joints a one-hot of their two positions, plus a constant feature;
+    'auto': ``resolve_coding``. ``options`` override these defaults.
     """
     n_dims = check_positive_int(joints if isinstance(joints, (int, np.integer))
                                 else len(joints), 'number of joints')
@@ -219,8 +243,11 @@ def make_coder(name, joints, **options):
             raise ValueError(f"state_coding 'tiles' over {n_dims} joints needs {n} features "
                              f"(more than {MAX_TILE_FEATURES}); use 'hashed' or 'pairs'")
         return TileCoder(grids, low=(0.0,) * n_dims, high=(1.0,) * n_dims)
+    options.setdefault('norm', 'unit')
     if name == 'hashed':
         return HashedTileCoder(n_dims, **options)
     if name == 'pairs':
+        positions = 8 if isinstance(joints, (int, np.integer)) else max(joints)
+        options.setdefault('grids', (1, positions))
         return PairsTileCoder(n_dims, **options)
     raise ValueError(f'state_coding must be one of {", ".join(STATE_CODINGS)}, got {name!r}')

@@ -111,14 +111,15 @@ def algorithm_spec(algorithm):
     return algorithm, DEFAULT_LAYOUT
 
 
-def make_learner(algorithm, rng, settings=PAPER_ROBOT, shape=(8, 8)):
+def make_learner(algorithm, rng, settings=PAPER_ROBOT, shape=(8, 8), coding='auto'):
     """Return (ActorCritic with the rates of ``settings``, state coder) for a learner.
 
-    ``shape``: positions per joint. The coder is ``make_coder('auto', N)``: Fig. 6's tile
-    coding for N = 2; 'btac' uses the default tree layout of ``config/learner.yaml``.
+    ``shape``: positions per joint. The coder is ``make_coder(coding, shape)``; 'auto' is
+    Fig. 6's tile coding for N = 2; 'btac' uses the default tree layout of
+    ``config/learner.yaml``.
     """
     kind, layout = algorithm_spec(algorithm)
-    coder = make_coder('auto', len(shape))
+    coder = make_coder(coding, shape)
     agent = make_agent(kind, layout, shape, coder.n_features, rates=settings, rng=rng)
     return agent, coder
 
@@ -126,7 +127,7 @@ def make_learner(algorithm, rng, settings=PAPER_ROBOT, shape=(8, 8)):
 def check_memory(algorithm, shape, steps):
     """Raise ValueError (one line) when the actor of a ``steps``-step run would be too big."""
     kind, layout = algorithm_spec(algorithm)
-    coder = make_coder('auto', len(shape))
+    coder = make_coder('auto', shape)
     check_actor_memory(kind, layout, shape, coder.n_features, MAX_ACTOR_MB,
                        n_active=coder.n_active, steps=steps)
 
@@ -137,7 +138,7 @@ def run_seeds(seed):
     return int(env_ss.generate_state(1)[0]), np.random.default_rng(learner_ss)
 
 
-def run_learner(env, algorithm, seed, steps, settings=PAPER_ROBOT):
+def run_learner(env, algorithm, seed, steps, settings=PAPER_ROBOT, coding='auto'):
     """Run one learner life of ``steps`` steps; return the accumulated reward (pulses) per step.
 
     The same ``seed`` gives the same start pose and random numbers for every algorithm and
@@ -147,7 +148,7 @@ def run_learner(env, algorithm, seed, steps, settings=PAPER_ROBOT):
     if algorithm == 'random':
         return run_random(env, env_seed, rng, steps)
     shape = (env.n_positions,) * env.n_joints
-    agent, coder = make_learner(algorithm, rng, settings, shape)
+    agent, coder = make_learner(algorithm, rng, settings, shape, coding)
     strides = np.cumprod((1,) + shape[::-1])[:-1][::-1]
     features = {}
 

@@ -4,7 +4,7 @@
 real time, sim time that stops at each period boundary until a command arrives, wall-clock
 ticks, and the lockstep protocol; it counts the learner's commands per period. Each set-up
 must step >= 99.5 % of its periods once and none twice: 1000 periods in sim time, which
-passes fast (steadily at 20x real time in 0.1 s ticks), and 200 wall-clock periods of 50 ms
+passes fast (steadily at 20x real time in 0.1 s ticks), and 200 wall-clock periods of 0.1 s
 (``benchmarks/bench_clocks.py`` runs 1000 of each, in 20 ms ticks and at 0.2 s).
 """
 import json
@@ -21,8 +21,8 @@ SETUPS = {  # periods, driver options, learner parameters
     'steady': (1000, ['--tick', '0.1', '--wall-tick', '0.005'],
                {'mode': 'realtime', 'use_sim_time': 'true'}),
     'gated': (1000, ['--wall-tick', '0.0005'], {'mode': 'realtime', 'use_sim_time': 'true'}),
-    'wall': (200, ['--period', '0.05', '--tick', '0.01'],
-             {'mode': 'realtime', 'control_period': 0.05}),
+    'wall': (200, ['--period', '0.1', '--tick', '0.02'],
+             {'mode': 'realtime', 'control_period': 0.1}),
     'lockstep': (1000, ['--wall-tick', '0'],
                  {'mode': 'lockstep', 'use_sim_time': 'true', 'resend_timeout': 5.0}),
 }

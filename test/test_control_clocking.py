@@ -104,9 +104,11 @@ def test_duplicates_and_time_backwards():
     assert h.newest_stamp == 0
 
 
-def test_sim_clock_takes_the_newest_hint_and_detects_resets():
-    s = SimClock(reset_ns=P)
-    assert s.hint(5 * P) == 5 * P
-    assert s.hint(5 * P - 20) == 5 * P  # an older /clock after a newer stamp
-    assert s.hint(6 * P) == 6 * P
-    assert s.hint(0) == 0 and s.resets == 1  # the simulator was reset
+def test_sim_clock_takes_the_newest_hint_and_only_clock_resets():
+    s = SimClock()
+    assert s.clock(5 * P) == 5 * P
+    assert s.stamp(5 * P + 20) == 5 * P + 20  # a sensor stamp ahead of a late /clock
+    assert s.clock(5 * P + 10) == 5 * P + 20  # the late /clock does not move time back
+    assert s.stamp(P) == 5 * P + 20  # a lagging sensor stream never resets the time
+    assert s.clock(6 * P) == 6 * P and s.resets == 0
+    assert s.clock(0) == 0 and s.resets == 1  # /clock went back: the simulator was reset

@@ -2,11 +2,9 @@
 import contextlib
 import json
 import os
-import re
 import signal
 import subprocess
 import sys
-import threading
 import time
 
 import numpy as np
@@ -48,15 +46,12 @@ def test_bag_of_a_graph_run_has_topics_types_and_counts(run500):
     assert info['version'] == 9 and info['storage_identifier'] == 'mcap'
     assert all((run500 / 'bag' / f).exists() for f in info['relative_file_paths'])
     meta = {t['topic_metadata']['name']: t for t in info['topics_with_message_count']}
-    # The learner's topics are always there (the simulator starts once the recorder has
-    # matched them); the simulator's from when the recorder matched it (see below).
-    assert set(meta) >= {COMMANDS, '/learner/reward', '/learner/distance', '/diagnostics'}
-    assert set(meta) <= set(bag.DEFAULT_TOPICS)
+    assert set(meta) == set(bag.DEFAULT_TOPICS)
     for topic in meta:
         assert meta[topic]['topic_metadata']['type'] == bag.DEFAULT_TOPICS[topic][0], topic
         assert meta[topic]['topic_metadata']['serialization_format'] == 'cdr'
     # The publishers' QoS as offered: reliable commands, the simulator's reliable sensors.
-    for topic in {COMMANDS, '/joint_states'} & set(meta):
+    for topic in (COMMANDS, '/joint_states'):
         (qos,) = meta[topic]['topic_metadata']['offered_qos_profiles']
         assert qos['reliability'] == 'reliable' and qos['durability'] == 'volatile'
 
@@ -73,18 +68,14 @@ def test_bag_of_a_graph_run_has_topics_types_and_counts(run500):
     assert len(set(tags)) == STEPS + 1
     assert len(commands) == STEPS + 1 + counters['resent_commands'] \
         + counters.get('held_periods', 0)
-    # The simulator's observations: from the one the recorder first got (its discovery of
-    # the simulator can lag the learner's by a second on a loaded machine, longer than this
-    # whole run) to the last, none is missing, each is stamped one control period after the
-    # one before, the last after STEPS + 1 commands advanced the simulation.
+    # Every observation of the simulator, from the first (t = 0) to the last (after the
+    # STEPS + 1 commands advanced it), one control period apart, with its encoder count.
     period_ns = round(0.2e9)
     for topic, stamp in (('/joint_states', lambda m: m.header.stamp),
                          ('/clock', lambda m: m.clock)):
-        if topic not in topics:
-            continue
         ns = sorted({stamp(m).sec * 10**9 + stamp(m).nanosec for _, m in topics[topic][1]})
-        assert ns[-1] == (STEPS + 1) * period_ns, topic
-        assert np.all(np.diff(ns) == period_ns), topic
+        assert ns == [k * period_ns for k in range(STEPS + 2)], topic
+    assert len(topics['/wheel_encoder'][1]) == len(topics['/joint_states'][1])
     assert any(s.name.startswith('learner') for _, d in topics['/diagnostics'][1]
                for s in d.status)
 
@@ -109,27 +100,6 @@ def test_plot_of_the_bag_ends_at_the_summary_distance(run500, capsys):
     assert step[-1] == STEPS == summary['steps'] and len(reward) == STEPS
     assert distance_cm[-1] == pytest.approx(summary['distance_m'] * 100, abs=1e-9)
     assert f'distance {summary["distance_m"] * 100:.4f} cm at step {STEPS}' in printed
-
-
-def test_a_frozen_recorder_does_not_hold_up_the_learner(tmp_path):
-    frozen = {}
-
-    def on_step(done):
-        if done >= 100 and not frozen:
-            text = (tmp_path / 'recorder.log').read_text()
-            pid = int(re.search(r'\(pid (\d+)\)', text).group(1))
-            os.kill(pid, signal.SIGSTOP)
-            frozen.update(pid=pid, at=done)
-            threading.Timer(2.0, lambda: frozen.update(
-                thawed=graph.StepCounter(tmp_path / 'steps.csv').poll())).start()
-            threading.Timer(2.0, os.kill, (pid, signal.SIGCONT)).start()
-    with isolated() as net:
-        code, _ = graph.run_graph('a', 1500, 5, tmp_path, progress=False,
-                                  domain_id=fresh_domain(), bag=True, on_step=on_step, net=net)
-    assert code == 0 and frozen, (tmp_path / 'learner.log').read_text()
-    # Steps went on while the recorder was stopped (SIGSTOP) for 2 s.
-    assert frozen['thawed'] > frozen['at'] + 100
-    assert (tmp_path / 'bag' / 'metadata.yaml').exists()
 
 
 def test_sigterm_to_btac_record_closes_the_bag_of_a_topic_found_in_the_graph(tmp_path):

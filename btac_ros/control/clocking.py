@@ -10,7 +10,7 @@ multiples of P, so a driver and the learner agree on the periods without talking
   clock at the boundary until a command arrives is answered as soon as the data is there; no
   period is ever stepped twice, and a late event steps the current period, never a past one.
 * :class:`SimClock` merges the time hints (``/clock``, sensor stamps) into one sim time that
-  never goes back, except for a simulator reset.
+  never goes back, except when ``/clock`` itself goes back (a simulator reset).
 * :class:`SampleHold` keeps the last few joint states by stamp and the encoder readings
   (tagged with the stamp of the joint state received before them, the order drivers publish
   in). The observation of a step at time t is the newest joint state stamped <= t (never one
@@ -66,25 +66,32 @@ class PeriodClock:
 
 
 class SimClock:
-    """Sim time from several hints (``/clock`` messages, sensor stamps), never going back.
+    """Sim time from two kinds of hint, ``/clock`` messages and sensor stamps; never back.
 
-    The hints come through different topics, so an older one may arrive after a newer one:
-    the time is their maximum. A hint more than ``reset_ns`` behind is a reset of the
-    simulator (time starts again from it).
+    The hints come through different topics, so either may lag the other: the time is the
+    newest of them. Only the ``/clock`` stream itself (in order) can say that the simulator
+    was reset: a ``/clock`` earlier than the previous one starts the time again from it.
     """
 
-    def __init__(self, reset_ns):
-        self.reset_ns = reset_ns
+    def __init__(self):
         self.now = None
+        self.last_clock = None
         self.resets = 0
 
-    def hint(self, t_ns):
-        """Take a hint ``t_ns``; return the current sim time (ns)."""
+    def clock(self, t_ns):
+        """Take a ``/clock`` time; return the current sim time (ns)."""
+        if self.last_clock is not None and t_ns < self.last_clock:
+            self.resets += 1
+            self.now = t_ns
+        elif self.now is None or t_ns > self.now:
+            self.now = t_ns
+        self.last_clock = t_ns
+        return self.now
+
+    def stamp(self, t_ns):
+        """Take a sensor stamp (it only ever moves the time on); return the sim time (ns)."""
         if self.now is None or t_ns > self.now:
             self.now = t_ns
-        elif t_ns < self.now - self.reset_ns:
-            self.now = t_ns
-            self.resets += 1
         return self.now
 
 

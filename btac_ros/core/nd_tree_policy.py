@@ -137,28 +137,44 @@ class NdTreePolicy:
 
         Returns (action, rows, coef): rows = the visited node ids j, coef = y_j - f_j (eq. 9).
         f_j = sigmoid(theta_j . x) with theta_j . x computed as ``BinaryTreePolicy`` does
-        (gathered values, then ``dot``), so both give the same bits. The path's slots go to
-        the store (``hint``), which saves looking them up again in ``accumulate``.
+        (gathered values, then ``dot``), so both give the same bits. With the sparse store the
+        path's slots go to the store (``hint``), which saves looking them up again in
+        ``accumulate``.
         """
-        nf = self.n_features
-        get = self.store.slot_of.get
-        theta = self.store.theta
-        idx_list = idx.tolist()
+        store = self.store
+        if self.dense:
+            theta_rows, first = store.theta_rows, store.first
+
+            def z_of(j):
+                return theta_rows[j - first].take(idx).dot(val)
+        else:
+            nf = self.n_features
+            get = store.slot_of.get
+            theta = store.theta
+            idx_list = idx.tolist()
+            walk = []
+
+            def z_of(j):
+                base = j * nf
+                slots = [get(base + i, 0) for i in idx_list]
+                walk.extend(slots)
+                # A node without entries has theta_j . x = 0: f_j = sigmoid(0) = 0.5 exactly.
+                return theta[slots].dot(val) if any(slots) else 0.0
         rows = []
         coef = []
+        # One draw for every tree: the same numbers as one rng.random(depth_d) per tree.
+        draws = rng.random(self.depth).tolist()
         if self.layout == 'factored':
             n = self.n_dims
             action = 0
-            walk = []
+            start = 0
             for d, size, stride, depth in self.trees:
                 lo, key = 0, 1
-                for u in rng.random(depth).tolist():
-                    base = (key * n + d) * nf
-                    slots = [get(base + i, 0) for i in idx_list]
-                    walk += slots
-                    f_j = sigmoid(theta[slots].dot(val)) if any(slots) else 0.5
+                for u in draws[start:start + depth]:
+                    j = key * n + d
+                    f_j = sigmoid(z_of(j))
                     y_j = 1 if u < f_j else 0
-                    rows.append(key * n + d)
+                    rows.append(j)
                     coef.append(y_j - f_j)
                     n1 = (size + 1) // 2
                     lo, size = (lo, n1) if y_j else (lo + n1, size - n1)
@@ -166,42 +182,37 @@ class NdTreePolicy:
                         break
                     key = 2 * key + 1 - y_j
                 action += lo * stride
-            rows = np.array(rows, dtype=np.int64)
-            self.store.hint(rows, walk)
-            return action, rows, np.array(coef)
-        lo = [0] * self.n_dims
-        size = list(self.shape)
-        key, t, left = 1, 0, self._n_split
-        alternating = self.layout == 'alternating'
-        n = self.n_dims
-        walk = []
-        for u in rng.random(self.depth).tolist():
-            d = t % n if alternating else 0
-            while size[d] == 1:
-                d = (d + 1) % n
-            base = key * nf
-            slots = [get(base + i, 0) for i in idx_list]
-            walk += slots
-            # A node without entries has theta_j . x = 0: f_j = sigmoid(0) = 0.5 exactly.
-            f_j = sigmoid(theta[slots].dot(val)) if any(slots) else 0.5
-            y_j = 1 if u < f_j else 0
-            rows.append(key)
-            coef.append(y_j - f_j)
-            n1 = (size[d] + 1) // 2
-            if y_j:
-                size[d] = n1
-            else:
-                lo[d] += n1
-                size[d] -= n1
-            if size[d] == 1:
-                left -= 1
-                if not left:
-                    break
-            key = 2 * key + 1 - y_j
-            t += 1
-        action = sum(c * s for c, s in zip(lo, self.strides))
+                start += depth
+        else:
+            lo = [0] * self.n_dims
+            size = list(self.shape)
+            key, t, left = 1, 0, self._n_split
+            alternating = self.layout == 'alternating'
+            n = self.n_dims
+            for u in draws:
+                d = t % n if alternating else 0
+                while size[d] == 1:
+                    d = (d + 1) % n
+                f_j = sigmoid(z_of(key))
+                y_j = 1 if u < f_j else 0
+                rows.append(key)
+                coef.append(y_j - f_j)
+                n1 = (size[d] + 1) // 2
+                if y_j:
+                    size[d] = n1
+                else:
+                    lo[d] += n1
+                    size[d] -= n1
+                if size[d] == 1:
+                    left -= 1
+                    if not left:
+                        break
+                key = 2 * key + 1 - y_j
+                t += 1
+            action = sum(c * s for c, s in zip(lo, self.strides))
         rows = np.array(rows, dtype=np.int64)
-        self.store.hint(rows, walk)
+        if not self.dense:
+            store.hint(rows, walk)
         return action, rows, np.array(coef)
 
     def sample(self, x, rng=None):

@@ -1,4 +1,8 @@
-"""Sparse store of the actor's theta_ji and traces e_pi_ji (paper sec. 3.3 steps (1), (6), (7)).
+"""Stores of the actor's theta_ji and traces e_pi_ji (paper sec. 3.3 steps (1), (6), (7)).
+
+``SparseNodeStore`` (below) is for trees too large for arrays; ``DenseNodeStore`` (end of the
+module) holds small trees (e.g. the factored trees, sum(P_d - 1) nodes) as 2-D arrays with the
+same interface and, to the last bit, the results of ``SparseNodeStore(prune_tol=0)``.
 
 A binary tree over P^N joint actions has P^N - 1 nodes (sec. 3.2: "the number of nodes is
 proportional to the number of actions minus 1"), 16.7 million at N = 8, P = 8: a dense theta
@@ -243,3 +247,141 @@ class SparseNodeStore:
         objects = sum(map(sys.getsizeof, self.slot_of)) \
             + sum(map(sys.getsizeof, self.slot_of.values()))
         return arrays + table + objects
+
+
+class DenseNodeStore:
+    """theta_ji and e_pi_ji of a small tree as (n_rows x n_features) float64 arrays.
+
+    Node id j is row j - ``first`` (the tree's smallest id: 1, or N for the factored trees
+    whose ids are k * N + d), for ids ``first`` .. ``first + n_rows - 1``. The interface and
+    arithmetic are those of ``SparseNodeStore(prune_tol=0)`` (exact, no pruning), so both give
+    the same bits: ``accumulate`` adds coef_j x_i to the path entries by fancy indexing (eq. 9,
+    step (6)); ``apply`` and ``decay`` (steps (6), (7)) are dense array operations on the rows
+    whose traces may be non-zero (the range of rows accumulated since the last
+    ``reset_trace``), as the dense ``BinaryTreePolicy`` learner does on its whole e_pi. The
+    entries ever on a path are marked (``touched``): ``entries`` lists them as the sparse store
+    lists its stored entries, so the two give the same state dicts.
+    """
+
+    def __init__(self, n_features, n_rows, first=1):
+        self.n_features = check_positive_int(n_features, 'n_features')
+        self.n_rows = check_positive_int(n_rows, 'n_rows')
+        self.first = int(first)
+        self.prune_tol = 0.0
+        shape = (self.n_rows, self.n_features)
+        self.theta = np.zeros(shape)
+        self.e_pi = np.zeros(shape)
+        self.touched = np.zeros(shape, dtype=bool)
+        self._scratch = np.empty(shape)
+        # One view per row: the sampling walk reads theta_j without making a view per node.
+        self.theta_rows = list(self.theta)
+        self._lo, self._hi = self.n_rows, 0   # rows [lo, hi) may have non-zero traces
+
+    def _row(self, node):
+        row = node - self.first
+        if not 0 <= row < self.n_rows:
+            raise ValueError(f'node id {node} is not in [{self.first}, '
+                             f'{self.first + self.n_rows})')
+        return row
+
+    # Reading theta.
+    def preference(self, node, idx_list, val):
+        """Return theta_j . x (the argument of eq. 8) for node j and sparse x = (idx, val)."""
+        return float(self.theta_rows[self._row(node)].take(idx_list).dot(val))
+
+    @property
+    def n_entries(self):
+        """Return the number of (node, feature) entries ever on a path."""
+        return int(np.count_nonzero(self.touched))
+
+    @property
+    def n_live(self):
+        """Return the number of entries the trace updates touch (the live rows)."""
+        return max(self._hi - self._lo, 0) * self.n_features
+
+    # The trace rules (sec. 3.3 steps (6) and (7)).
+    def hint(self, rows, slots):
+        """Do nothing: a dense store needs no look-up (``SparseNodeStore.hint``'s interface)."""
+
+    def accumulate(self, rows, coef, idx, val):
+        """Sec. 3.3 step (6) with eq. (9): e_pi_ji <- coef_j x_i + e_pi_ji on the path.
+
+        ``rows`` are the path's node ids, coef_j = y_j - f_j; (idx, val) is x(t). The rows
+        are distinct and idx strictly increasing, so every entry is touched once.
+        """
+        if not rows.size:
+            return
+        r = rows - self.first
+        lo, hi = int(r.min()), int(r.max()) + 1
+        if lo < 0 or hi > self.n_rows:
+            raise ValueError(f'node ids must be in [{self.first}, {self.first + self.n_rows})')
+        at = (r[:, None], idx[None, :])
+        self.e_pi[at] += coef[:, None] * val[None, :]
+        self.touched[at] = True
+        self._lo, self._hi = min(self._lo, lo), max(self._hi, hi)
+
+    def apply(self, alpha, delta):
+        """Fig. 3 step (4) / sec. 3.3 step (6): theta <- theta + alpha * delta * e_pi (live)."""
+        lo, hi = self._lo, self._hi
+        if lo < hi:
+            scratch = self._scratch[lo:hi]
+            np.multiply(self.e_pi[lo:hi], alpha * delta, out=scratch)
+            self.theta[lo:hi] += scratch
+
+    def decay(self, gamma, lam):
+        """Sec. 3.3 step (7): e_pi <- gamma * lambda * e_pi on the live rows."""
+        if self._lo < self._hi:
+            self.e_pi[self._lo:self._hi] *= gamma * lam
+
+    def reset_trace(self):
+        """Zero every trace (start of an episode)."""
+        if self._lo < self._hi:
+            self.e_pi[self._lo:self._hi] = 0.0
+        self._lo, self._hi = self.n_rows, 0
+
+    # Inspection and state.
+    def trace(self, node, i):
+        """Return e_pi_ji."""
+        return float(self.e_pi[self._row(node), i])
+
+    def entries(self):
+        """Return (nodes int64, features int64, theta float64) of the entries ever on a path.
+
+        Sorted by node, then feature (the sparse store's key order).
+        """
+        rows, features = np.nonzero(self.touched)
+        return (rows.astype(np.int64) + self.first, features.astype(np.int64),
+                self.theta[rows, features])
+
+    def load(self, nodes, features, values):
+        """Replace every entry by the given ones (theta only; traces are zeroed)."""
+        nodes, features = np.asarray(nodes), np.asarray(features)
+        if not (np.issubdtype(nodes.dtype, np.integer) or nodes.size == 0) \
+                or not (np.issubdtype(features.dtype, np.integer) or features.size == 0):
+            raise ValueError('theta_nodes and theta_features must be integer arrays')
+        nodes, features = nodes.astype(np.int64), features.astype(np.int64)
+        values = np.asarray(values, dtype=np.float64)
+        if not nodes.shape == features.shape == values.shape or nodes.ndim != 1:
+            raise ValueError('theta_nodes, theta_features and theta must be 1-D of equal length')
+        rows = nodes - self.first
+        if nodes.size and (rows.min() < 0 or rows.max() >= self.n_rows or features.min() < 0
+                           or features.max() >= self.n_features):
+            raise ValueError(f'theta_nodes must be in [{self.first}, {self.first + self.n_rows})'
+                             f' and theta_features in [0, {self.n_features})')
+        if not np.all(np.isfinite(values)):
+            raise ValueError('theta has non-finite values')
+        touched = np.zeros_like(self.touched)
+        touched[rows, features] = True
+        if np.count_nonzero(touched) != nodes.size:
+            raise ValueError('theta_nodes/theta_features list an entry twice')
+        # In place: ``theta_rows`` are views of theta.
+        self.theta.fill(0.0)
+        self.theta[rows, features] = values
+        self.touched[:] = touched
+        self.e_pi.fill(0.0)
+        self._lo, self._hi = self.n_rows, 0
+
+    def nbytes(self):
+        """Return the bytes held: theta, e_pi, the update's scratch and the touched mask."""
+        return self.theta.nbytes + self.e_pi.nbytes + self._scratch.nbytes \
+            + self.touched.nbytes

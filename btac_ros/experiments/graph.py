@@ -216,15 +216,23 @@ def run_graph(robot, steps, seed, out, realtime=False, algorithm='btac', timeout
         if bag:
             from btac_ros.experiments import record
             recorder = record.start_recorder(out / 'bag', env, out / 'recorder.log', launch)
-        if recorder is not None:
-            # The learner first, matched by the recorder before the simulator starts: the
-            # bag has every command, reward and distance from the first step.
+        if recorder is None:
+            sim = start(launch(sim_argv, 'robot'), env, out / 'simulator.log')
+            learner = start(launch(learner_argv, 'learner'), env, out / 'learner.log')
+        else:
+            # The bag has the whole run: the learner starts first and, once the recorder
+            # has matched its topics, is held (SIGSTOP) until the recorder has received
+            # the simulator's first observation.
             learner = start(launch(learner_argv, 'learner'), env, out / 'learner.log')
             record.wait_ready(recorder, out / 'recorder.log', topics=record.LEARNER_TOPICS,
                               others={'learner': learner})
-        sim = start(launch(sim_argv, 'robot'), env, out / 'simulator.log')
-        if learner is None:
-            learner = start(launch(learner_argv, 'learner'), env, out / 'learner.log')
+            os.killpg(learner.pid, signal.SIGSTOP)
+            try:
+                sim = start(launch(sim_argv, 'robot'), env, out / 'simulator.log')
+                record.wait_ready(recorder, out / 'recorder.log', received=record.SIM_TOPICS,
+                                  others={'simulator': sim})
+            finally:
+                os.killpg(learner.pid, signal.SIGCONT)
         counter = StepCounter(out / 'steps.csv')
         while learner.poll() is None:
             if sim.poll() is not None:

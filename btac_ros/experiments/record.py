@@ -19,6 +19,8 @@ from btac_ros.experiments.args import positive_float
 
 READY = 'recording to'  # the recorder's log line once its default subscriptions exist
 MATCHED = 'matched'  # the recorder's log line '<MATCHED> <topic>: ...' (first publisher)
+FIRST = 'first message on'  # the recorder's log line '<FIRST> <topic>'
+SIM_TOPICS = ('/joint_states', '/wheel_encoder', '/clock')
 LEARNER_TOPICS = ('/forward_position_controller/commands', '/learner/reward',
                   '/learner/distance')
 
@@ -48,15 +50,17 @@ def recorder_argv(out, topics=()):
     return argv
 
 
-def wait_ready(proc, log_path, timeout=30.0, topics=(), others=None):
-    """Wait until the recorder's log shows its subscriptions (and ``topics`` matched).
+def wait_ready(proc, log_path, timeout=30.0, topics=(), others=None, received=()):
+    """Wait until the recorder's log shows its subscriptions.
 
-    RuntimeError if the recorder or one of ``others`` ({name: process}) exits, or
-    ``timeout`` s pass first.
+    Also until each of ``topics`` has matched a publisher and each of ``received`` has a
+    message in the bag. RuntimeError if the recorder or one of ``others``
+    ({name: process}) exits, or ``timeout`` s pass first.
     """
     deadline = time.monotonic() + timeout
     path = pathlib.Path(log_path)
-    wanted = [READY, *(f'{MATCHED} {t}:' for t in topics)]
+    wanted = [READY, *(f'{MATCHED} {t}:' for t in topics),
+              *(f'{FIRST} {t}\n' for t in received)]
     while True:
         text = path.read_text() if path.exists() else ''
         if all(w in text for w in wanted):
@@ -69,7 +73,8 @@ def wait_ready(proc, log_path, timeout=30.0, topics=(), others=None):
                 raise RuntimeError(f'the {name} exited with code {other.returncode} '
                                    f'(see {path.with_name(name + ".log")})')
         if time.monotonic() > deadline:
-            what = f'match {", ".join(topics)}' if topics else 'start'
+            what = f'match {", ".join(topics)}' if topics else \
+                f'receive {", ".join(received)}' if received else 'start'
             raise RuntimeError(f'the recorder did not {what} within {timeout:.0f} s '
                                f'(see {path})')
         time.sleep(0.05)

@@ -2,7 +2,10 @@
 
 The module-level constants and pure scalar functions (``segment_distance``,
 ``puddle_depth``, ``reward_at``, ``is_goal``, ``action_direction``, ``move``) define
-the task once. Importing the module registers the env as ``ENV_ID`` with Gymnasium.
+the task once. ``move``, ``is_goal``, ``action_direction`` and ``segment_distance`` use
+only ``math``, plain floats and this module's constants, so ``btac_ros.puddle.kernels``
+compiles them with numba as they are: keep them that way. Importing the module
+registers the env as ``ENV_ID`` with Gymnasium.
 """
 import math
 

@@ -33,8 +33,8 @@ numba counts references to arrays: taking an array out of a tuple (``Draws``,
 end up in the same compiled function. The learners therefore take ``Draws`` and
 ``Tiles`` apart once, before the episode loop, and hand the arrays to the helpers
 called per step (``move_noise`` is not inlined). For the same reason the tree walk of
-sec. 3.3 step (3) is written out in ``run_btac`` on the helpers ``node_prob`` and
-``agent_uniform``: as one helper of its own it nearly doubled the cost of a step at m = 4.
+sec. 3.3 step (3) is written out in ``run_btac`` on the helper ``node_prob``: as one helper
+of its own it nearly doubled the cost of a step at m = 4.
 """
 import math
 from typing import NamedTuple
@@ -404,11 +404,13 @@ def run_btac(children, rates, max_steps, prune, tiles, d, w, theta, costs):
         t = 0
         while True:
             # (3) (a)-(d): walk from the root; (e): path[q] = j, coef[q] = y_j - f_j (eq. 9).
+            # The uniforms are ``agent_uniform`` written out: called, it adds ~15 % to a step.
             n_path = 0
             j = 0
             while True:
                 f_j = node_prob(actor, sc_pi, j, n, idx, val)
-                y_j = 1.0 if agent_uniform(rng, u_agent, pos, replay) < f_j else 0.0
+                u = stream_next(u_agent, pos, 0) if replay else next_uniform(rng)
+                y_j = 1.0 if u < f_j else 0.0
                 path[n_path] = j
                 coef[n_path] = y_j - f_j
                 n_path += 1
@@ -418,7 +420,7 @@ def run_btac(children, rates, max_steps, prune, tiles, d, w, theta, costs):
                     break
                 j = child
             for _ in range(n_path, depth):  # the uniforms a shorter path leaves unused
-                agent_uniform(rng, u_agent, pos, replay)
+                u = stream_next(u_agent, pos, 0) if replay else next_uniform(rng)
             x2, y2, r, terminated = env_step(x, y, dx[a], dy[a],
                                              *move_noise(rng, z_env, pos, replay))
             t += 1

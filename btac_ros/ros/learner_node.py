@@ -78,7 +78,7 @@ class LearnerNode:
         self.on_done = None  # set by the runner: ends the spin
         self.last_checkpoint_step = None
         self._pending_cfg = None  # live parameter changes, taken at the next step
-        self.sim_clock = SimClock(self.period.period_ns)  # sim time from /clock and stamps
+        self.sim_clock = SimClock()  # sim time from /clock and sensor stamps
         self._retry = False  # a due period found no usable data: sensors may trigger it
         self._last_obs_stamp = None
         self._load_checkpoint()
@@ -274,7 +274,7 @@ class LearnerNode:
 
     def _on_clock(self, msg):
         t0 = time.monotonic()
-        self._tick(t0, self.sim_clock.hint(stamp_ns(msg.clock.sec, msg.clock.nanosec)))
+        self._tick(t0, self.sim_clock.clock(stamp_ns(msg.clock.sec, msg.clock.nanosec)))
 
     def _sensor_tick(self, t0):
         """Step a due period from a sensor message (sim time, or after no data was there)."""
@@ -282,7 +282,7 @@ class LearnerNode:
             # The newest stamp is sim time too: it stands in for a lost or late /clock.
             stamp = self.hold.newest_stamp
             if stamp is not None:
-                self._tick(t0, self.sim_clock.hint(stamp))
+                self._tick(t0, self.sim_clock.stamp(stamp))
         elif self._retry:
             self._tick(t0, time.time_ns())
 

@@ -23,6 +23,7 @@ THROTTLE = 5.0
 RECORDER_PARAMS = param_table(RecorderConfig)
 READY = 'recording to'  # start of the log line once the default subscriptions exist
 MATCHED = 'matched'  # log line '<MATCHED> <topic>: ...' once a topic's first publisher matched
+FIRST = 'first message on'  # log line '<FIRST> <topic>' when a topic's first message came
 MATCH_PERIOD = 0.05  # s between looks at the subscriptions' publisher counts
 
 
@@ -113,6 +114,7 @@ class RecorderNode:
             self.recording.add_topic(topic, msgtype, offered_profiles(
                 self.node.get_publishers_info_by_topic(topic), msgtype))
             self.added.add(topic)
+            self.log.info(f'{FIRST} {topic}')
         self.recording.put(topic, stamp, data)
 
     def _on_match_timer(self):

@@ -6,8 +6,9 @@ import pytest
 
 from btac_ros.core.actor_critic import ActorCritic
 from btac_ros.core.agents import ALGORITHMS, check_actor_memory, estimate_actor_mb, \
-    make_agent, make_policy, STATE_CODINGS, TREE_LAYOUTS
+    make_agent, make_coder, make_policy, STATE_CODINGS, TREE_LAYOUTS
 from btac_ros.core.nd_tree_policy import NdTreePolicy
+from btac_ros.core.node_store import DenseNodeStore, SparseNodeStore
 from btac_ros.core.settings import PAPER_ROBOT
 from btac_ros.core.softmax_policy import FactoredSoftmaxPolicy, SoftmaxPolicy
 from btac_ros.core.tile_coding import TileCoder
@@ -84,6 +85,15 @@ def test_dense_estimates_cover_the_arrays(algorithm, layout, shape):
         arrays += getattr(ac.policy, name).nbytes if hasattr(ac.policy, name) else 0
     mb = estimate_actor_mb(algorithm, layout, shape, nf)
     assert arrays / 1e6 <= mb < 1.05 * arrays / 1e6 + 0.01
+
+
+def test_dense_store_estimate_is_its_bytes():
+    """The factored tree at N = 8 with the 'pairs' coder: a dense node store of 56 rows."""
+    nf = make_coder('pairs', (8,) * 8).n_features
+    p = make_policy('btac', 'factored', (8,) * 8, nf)
+    assert isinstance(p, NdTreePolicy) and isinstance(p.store, DenseNodeStore)
+    assert estimate_actor_mb('btac', 'factored', (8,) * 8, nf) == p.store.nbytes() / 1e6
+    assert isinstance(make_policy('btac', 'alternating', (8,) * 8, nf).store, SparseNodeStore)
 
 
 def test_estimates_by_formula_and_refusal():

@@ -7,6 +7,7 @@ import pytest
 
 from btac_ros.core.actor_critic import ActorCritic
 from btac_ros.core.nd_tree_policy import NdTreePolicy
+from btac_ros.core.node_store import DenseNodeStore
 from btac_ros.core.tile_coding import TileCoder
 from btac_ros.core.tree_policy import BinaryTreePolicy
 
@@ -117,12 +118,13 @@ def test_sampling_frequencies_match_pi(shape, layout):
     assert chi2 < dof + 5 * math.sqrt(2 * dof), (chi2, dof)
 
 
-@pytest.mark.parametrize('shape, layout', [((3, 8, 5), 'alternating'), ((3, 8, 5), 'sequential'),
-                                           ((3, 8, 5), 'factored'), ((8,) * 8, 'alternating'),
-                                           ((8,) * 8, 'factored')])
-def test_eligibility_is_the_gradient_of_log_pi(shape, layout):
+@pytest.mark.parametrize('shape, layout, store', [
+    *[((3, 8, 5), lay, st) for lay in LAYOUTS for st in ('sparse', 'dense')],
+    ((8,) * 8, 'alternating', 'sparse'), ((8,) * 8, 'factored', 'sparse'),
+    ((8,) * 8, 'factored', 'dense')])
+def test_eligibility_is_the_gradient_of_log_pi(shape, layout, store):
     """Central finite differences of ln pi(a|s) on every stored entry against eq. (9)."""
-    p = NdTreePolicy(shape, N_FEATURES, layout)
+    p = NdTreePolicy(shape, N_FEATURES, layout, store=store)
     rng = np.random.default_rng(11)
     x = rng.normal(size=N_FEATURES)
     actions = rng.integers(0, p.n_actions, size=2)
@@ -135,14 +137,14 @@ def test_eligibility_is_the_gradient_of_log_pi(shape, layout):
     for a in actions.tolist():
         rows, coef = p.eligibility(x, a)
         analytic = dict(zip(rows.tolist(), coef.tolist()))
-        for key, slot in p.store.slot_of.items():
-            node, feature = divmod(key, N_FEATURES)
-            old = p.store.theta[slot]
-            p.store.theta[slot] = old + h
+        for node, feature in zip(*(e.tolist() for e in p.store.entries()[:2])):
+            theta, at = _theta_at(p.store, node, feature)
+            old = theta[at]
+            theta[at] = old + h
             up = p.log_prob(x, a)
-            p.store.theta[slot] = old - h
+            theta[at] = old - h
             down = p.log_prob(x, a)
-            p.store.theta[slot] = old
+            theta[at] = old
             expected = analytic.get(node, 0.0) * x[feature]
             assert (up - down) / (2 * h) == pytest.approx(expected, abs=1e-7)
 
@@ -159,6 +161,13 @@ def test_factored_pi_is_the_product_of_the_per_joint_trees():
         tree.store.load(nodes[mine] // len(shape), features[mine], theta[mine])
         pi = np.multiply.outer(pi, tree.probs(x)).ravel()
     np.testing.assert_allclose(p.probs(x), pi, rtol=1e-12)
+
+
+def _theta_at(store, node, feature):
+    """Return (array, index) of theta_ji in either store."""
+    if isinstance(store, DenseNodeStore):
+        return store.theta, (node - store.first, feature)
+    return store.theta, store.slot_of[node * store.n_features + feature]
 
 
 def _dense_rows(dense, sparse):
@@ -180,15 +189,16 @@ def _dense_rows(dense, sparse):
     return ids
 
 
+@pytest.mark.parametrize('store', ['sparse', 'dense'])
 @pytest.mark.parametrize('layout', LAYOUTS)
 @pytest.mark.parametrize('shape', [(8, 8), (3, 8, 5)])
-def test_sparse_store_equals_the_dense_tree_bit_for_bit(shape, layout):
+def test_node_stores_equal_the_dense_tree_bit_for_bit(shape, layout, store):
     """Same seed: same actions, and theta / e_pi equal to the last bit (prune_tol = 0)."""
     coder = TileCoder(grids=(1, 2, 3), low=(0.0,) * len(shape), high=(1.0,) * len(shape))
     nf = coder.n_features
     dense = BinaryTreePolicy.factored(shape, nf) if layout == 'factored' \
         else BinaryTreePolicy.grid(shape, nf, order=layout)
-    sparse = NdTreePolicy(shape, nf, layout, prune_tol=0.0)
+    sparse = NdTreePolicy(shape, nf, layout, prune_tol=0.0, store=store)
     agents = [ActorCritic(p, nf, gamma=0.9, alpha_pi=0.1, rng=5) for p in (dense, sparse)]
     rng = np.random.default_rng(1)
     x = coder.active(rng.random(len(shape)))
@@ -206,9 +216,9 @@ def test_sparse_store_equals_the_dense_tree_bit_for_bit(shape, layout):
     rows = _dense_rows(dense, sparse)
     theta = np.zeros_like(dense.theta)
     e_pi = np.zeros_like(dense.theta)
-    for key in sparse.store.slot_of:
-        node, i = divmod(key, nf)
-        theta[rows[node], i] = sparse.store.theta[sparse.store.slot_of[key]]
+    for node, i in zip(*(e.tolist() for e in sparse.store.entries()[:2])):
+        store_theta, at = _theta_at(sparse.store, node, i)
+        theta[rows[node], i] = store_theta[at]
         e_pi[rows[node], i] = sparse.store.trace(node, i)
     np.testing.assert_array_equal(theta, dense.theta)
     np.testing.assert_array_equal(e_pi, agents[0].e_pi)

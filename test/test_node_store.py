@@ -1,4 +1,4 @@
-"""Sparse node store (sec. 3.3 steps (6), (7)): dense equality, pruning, state, memory."""
+"""Node stores (sec. 3.3 steps (6), (7)): dense equality, pruning, state, memory."""
 import tracemalloc
 
 import numpy as np
@@ -7,7 +7,9 @@ import pytest
 from btac_ros.core.actor_critic import accumulate_actor_trace
 from btac_ros.core.agents import estimate_actor_mb, make_agent
 from btac_ros.core.critic import apply_update, decay_trace
-from btac_ros.core.node_store import SparseNodeStore
+from btac_ros.core.actor_critic import ActorCritic
+from btac_ros.core.nd_tree_policy import DENSE_STORE_MAX_ENTRIES, NdTreePolicy
+from btac_ros.core.node_store import DenseNodeStore, SparseNodeStore
 from btac_ros.core.state_coding import make_coder, state_point
 
 
@@ -127,3 +129,105 @@ def test_memory_of_a_5000_step_run_at_8_joints():
     assert mb < 150.0, mb
     assert mb < estimate_actor_mb('btac', 'alternating', shape, coder.n_features,
                                   n_active=coder.n_active, steps=steps)
+
+
+@pytest.mark.parametrize('shape', [(8,) * 8, (3, 8, 5)])
+def test_dense_store_equals_the_exact_sparse_store_bit_for_bit(shape):
+    """Factored trees, 'pairs' coder: same actions, theta, e_pi and state as prune_tol = 0."""
+    coder = make_coder('pairs', shape)
+    nf = coder.n_features
+    policies = [NdTreePolicy(shape, nf, 'factored', prune_tol=0.0, store=s)
+                for s in ('dense', 'sparse')]
+    assert isinstance(policies[0].store, DenseNodeStore)
+    agents = [ActorCritic(p, nf, gamma=0.9, alpha_pi=0.1, lambda_pi=0.9, rng=5)
+              for p in policies]
+    rng = np.random.default_rng(1)
+    cells = [rng.integers(0, shape) for _ in range(400)]
+    x = coder.active(state_point(cells[0], shape))
+    actions = [[ac.start_trusted(*x)] for ac in agents]
+    for t, cell in enumerate(cells[1:]):
+        # The state is the last action's target half of the time (sec. 5), else random.
+        if t % 2:
+            cell = np.unravel_index(actions[0][-1], shape)
+        x = coder.active(state_point(cell, shape))
+        r = float(rng.normal())
+        done = t % 170 == 169
+        for ac, acts in zip(agents, actions):
+            acts.append(ac.step_trusted(r, *x, terminated=done))
+            if done:
+                acts.append(ac.start_trusted(*x))
+    assert actions[0] == actions[1] and len(set(actions[0])) > 50
+    dense, sparse = (p.store for p in policies)
+    assert dense.n_entries == sparse.n_entries > 1000
+    states = [ac.state_dict() for ac in agents]
+    assert states[0].keys() == states[1].keys()
+    for key in states[0]:
+        np.testing.assert_array_equal(states[0][key], states[1][key])
+    nodes, features, _ = dense.entries()
+    np.testing.assert_array_equal([dense.trace(j, i) for j, i in zip(nodes, features)],
+                                  [sparse.trace(j, i) for j, i in zip(nodes, features)])
+    assert np.count_nonzero(dense.e_pi) > 100
+    # Checkpoints cross over: a sparse state loads into the dense store and back.
+    agents[0].load_state_dict(states[1])
+    agents[1].load_state_dict(agents[0].state_dict())
+    for key in states[0]:
+        np.testing.assert_array_equal(agents[1].state_dict()[key], states[1][key])
+
+
+def test_dense_store_rules_match_the_dense_arrays():
+    """The dense store's steps are accumulate_actor_trace, apply_update and decay_trace."""
+    n_nodes, nf = 40, 6
+    store = DenseNodeStore(nf, n_nodes, first=3)
+    theta, e_pi = np.zeros((n_nodes, nf)), np.zeros((n_nodes, nf))
+    for rows, coef, idx, val, ad, reset in _random_steps(4, n_nodes, nf, 500, episode=61):
+        accumulate_actor_trace(e_pi, rows, coef, idx, val)
+        apply_update(theta, ad, 1.0, e_pi)
+        decay_trace(e_pi, 0.81, 1.0)
+        store.accumulate(rows + 3, coef, idx, val)
+        store.apply(ad, 1.0)
+        store.decay(0.81, 1.0)
+        if reset:
+            e_pi.fill(0.0)
+            store.reset_trace()
+    np.testing.assert_array_equal(store.theta, theta)
+    np.testing.assert_array_equal(store.e_pi, e_pi)
+    assert 0 < store.n_live <= n_nodes * nf
+    store.reset_trace()
+    assert store.n_live == 0 and not store.e_pi.any()
+
+
+def test_dense_store_entries_round_trip_and_bad_loads():
+    store = DenseNodeStore(5, 10, first=2)
+    store.accumulate(np.array([7, 2]), np.array([0.5, -0.5]), np.array([1, 4]),
+                     np.array([1.0, 2.0]))
+    store.apply(0.1, 2.0)
+    nodes, features, theta = store.entries()
+    assert list(zip(nodes.tolist(), features.tolist())) == [(2, 1), (2, 4), (7, 1), (7, 4)]
+    np.testing.assert_allclose(theta, [-0.1, -0.2, 0.1, 0.2])
+    other = DenseNodeStore(5, 10, first=2)
+    other.load(nodes, features, theta)
+    assert other.preference(7, [1, 4], np.array([1.0, 1.0])) == pytest.approx(0.3)
+    assert other.trace(7, 1) == 0.0 and other.n_entries == 4
+    with pytest.raises(ValueError, match='node id'):
+        other.preference(12, [1], np.array([1.0]))
+    for bad in [([2], [5], [0.0]), ([2, 2], [0, 0], [0.0, 1.0]), ([2.5], [0], [0.0]),
+                ([2], [0], [np.nan]), ([2, 3], [0], [0.0]), ([1], [0], [0.0]),
+                ([12], [0], [0.0])]:
+        with pytest.raises(ValueError, match='theta'):
+            other.load(*(np.array(b) for b in bad))
+    assert other.nbytes() == 3 * 10 * 5 * 8 + 10 * 5
+
+
+def test_store_choice():
+    """'auto': dense up to DENSE_STORE_MAX_ENTRIES rows x features, else sparse."""
+    p = NdTreePolicy((8,) * 8, 1820, 'factored')
+    assert isinstance(p.store, DenseNodeStore) and p.n_rows == 56 == p.n_nodes
+    assert p.store.theta.shape == (56, 1820)
+    assert isinstance(NdTreePolicy((8,) * 8, 1820).store, SparseNodeStore)
+    p = NdTreePolicy((3, 8, 5), 4, 'alternating')
+    assert isinstance(p.store, DenseNodeStore) and p.n_rows == 255 >= p.n_nodes
+    big = DENSE_STORE_MAX_ENTRIES // 56 + 1
+    assert isinstance(NdTreePolicy((8,) * 8, big, 'factored').store, SparseNodeStore)
+    assert isinstance(NdTreePolicy((8,) * 8, big - 1, 'factored').store, DenseNodeStore)
+    with pytest.raises(ValueError, match='store'):
+        NdTreePolicy((4, 4), 2, store='hashed')

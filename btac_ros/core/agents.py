@@ -6,8 +6,9 @@ Algorithms (``ALGORITHMS``):
   ``TREE_LAYOUTS`` ('alternating' is sec. 5's; 'sequential'; 'factored' is sec. 6's
   independent per-joint trees). Small trees (``is_dense_tree``: at most
   ``DENSE_TREE_MAX_ENTRIES`` parameters and ``DENSE_TREE_MAX_ACTIONS`` actions) are the dense
-  ``BinaryTreePolicy`` of the 2-joint experiments; larger ones the implicit ``NdTreePolicy``
-  with a sparse node store;
+  ``BinaryTreePolicy`` of the 2-joint experiments; larger ones the implicit ``NdTreePolicy``,
+  with a dense node store when its rows x features fit ``DENSE_STORE_MAX_ENTRIES`` (e.g. the
+  factored trees at N = 8: 56 rows) and a sparse one otherwise (``uses_dense_store``);
 * ``'flat'``: the flat Boltzmann actor over all prod(P) joint actions (sec. 3.5, eq. 10);
 * ``'flat-factored'``: one Boltzmann actor per joint, pi the product (not in the paper).
 
@@ -18,7 +19,7 @@ the 2-joint learners of ``btac robot`` and the ROS learner, unchanged.
 import math
 
 from btac_ros.core.actor_critic import ActorCritic
-from btac_ros.core.nd_tree_policy import LAYOUTS, NdTreePolicy
+from btac_ros.core.nd_tree_policy import LAYOUTS, NdTreePolicy, node_rows, uses_dense_store
 from btac_ros.core.node_store import PRUNE_TOL
 from btac_ros.core.softmax_policy import FactoredSoftmaxPolicy, SoftmaxPolicy
 from btac_ros.core.settings import PAPER_ROBOT, PAPER_TASK
@@ -62,7 +63,9 @@ def make_policy(algorithm, layout, shape, n_features, *, prune_tol=PRUNE_TOL):
     """Return the actor's policy over the joint-target grid ``shape`` (P_1, ..., P_N).
 
     ``layout`` (one of TREE_LAYOUTS) matters for 'btac' only. ``prune_tol`` is the sparse
-    store's trace pruning (``node_store``; 0 = exact), used by large trees only.
+    store's trace pruning (``node_store``; 0 = exact), used by large trees only: the
+    ``NdTreePolicy`` picks its store ('auto': dense when rows x n_features <=
+    ``DENSE_STORE_MAX_ENTRIES``, exact; else sparse).
     """
     _check(algorithm, layout)
     shape = check_shape(shape)
@@ -83,10 +86,12 @@ def estimate_actor_mb(algorithm, layout, shape, n_features, *, n_active=None, st
 
     Dense actors: rows x n_features x 3 float64 arrays (theta, e_pi, scratch), rows = prod(P)
     ('flat'), sum(P) ('flat-factored') or the tree's nodes ('btac', small trees; plus the
-    BinaryTreePolicy path tables, prod(P) x (depth x 17 + 8) bytes). Sparse trees grow with
-    the run: at most ``steps`` x depth x ``n_active`` entries (capped at nodes x n_features) of
-    BYTES_PER_SPARSE_ENTRY each; ``n_active`` is the coder's (default n_features, an upper
-    bound: pass the coder's), ``steps`` the run length (default sec. 5's 3000).
+    BinaryTreePolicy path tables, prod(P) x (depth x 17 + 8) bytes). ``NdTreePolicy`` with a
+    dense store: rows x n_features x (3 float64 arrays + 1 byte of the touched mask). Sparse
+    trees grow with the run: at most ``steps`` x depth x ``n_active`` entries (capped at
+    nodes x n_features) of BYTES_PER_SPARSE_ENTRY each; ``n_active`` is the coder's (default
+    n_features, an upper bound: pass the coder's), ``steps`` the run length (default sec. 5's
+    3000).
     """
     _check(algorithm, layout)
     shape = check_shape(shape)
@@ -101,6 +106,8 @@ def estimate_actor_mb(algorithm, layout, shape, n_features, *, n_active=None, st
         depth = sum(depths)
         tables = math.prod(shape) * (depth * 17 + 8)   # path nodes, y, mask; path_len
         return (nodes * n_features * _DENSE_ARRAYS * 8 + tables) / 1e6
+    if uses_dense_store(layout, shape, n_features):
+        return node_rows(layout, shape)[1] * n_features * (_DENSE_ARRAYS * 8 + 1) / 1e6
     n_active = n_features if n_active is None else check_positive_int(n_active, 'n_active')
     steps = PAPER_TASK.steps if steps is None else check_positive_int(steps, 'steps')
     entries = min(nodes * n_features, steps * sum(depths) * min(n_active, n_features))

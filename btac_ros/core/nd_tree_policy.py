@@ -5,8 +5,13 @@ the flat index row-major as in ``tree_policy`` (``ravel_multi_index``). A full t
 prod(P) - 1 nodes, so no table per node or per action is built: a node is the box of joint
 values still possible, lo_d <= a_d < lo_d + size_d, reached from the root, and its children are
 computed on the fly. Its id is the heap key of its path: root 1, the branch-1 child of key k is
-2k, the branch-0 child 2k + 1. Only the parameters of nodes ever on a path exist
-(``SparseNodeStore``).
+2k, the branch-0 child 2k + 1.
+
+Node stores (``store``): a tree whose node ids fit ``n_rows`` rows with n_rows x n_features <=
+``DENSE_STORE_MAX_ENTRIES`` keeps theta and e_pi in 2-D arrays (``DenseNodeStore``; e.g. the
+factored trees: ids k * N + d, k < 2^max depth, so n_rows = (2^max depth - 1) N, 56 at N = 8,
+P = 8); a larger one keeps only the parameters of nodes ever on a path (``SparseNodeStore``).
+The dense store is exact: it equals ``SparseNodeStore(prune_tol=0)`` bit for bit.
 
 Layouts (``layout``):
 
@@ -34,13 +39,18 @@ import math
 
 import numpy as np
 
-from btac_ros.core.node_store import PRUNE_TOL, SparseNodeStore
+from btac_ros.core.node_store import DenseNodeStore, PRUNE_TOL, SparseNodeStore
 from btac_ros.core.tree_policy import sigmoid
 from btac_ros.core.validation import as_rng, check_action, check_features, check_positive_int, \
-    check_shape
+    check_rate, check_shape
 
 LAYOUTS = ('alternating', 'sequential', 'factored')
 MAX_ENUMERATED_ACTIONS = 1 << 20  # ``probs`` lists every action only up to this many
+STORES = ('auto', 'dense', 'sparse')
+DENSE_STORE_MAX_ENTRIES = 1 << 18
+"""'auto' picks the dense store up to this many rows x features (2 MB per array): its trace
+steps are dense array operations on every live row each step, cheaper than the sparse store's
+indexed updates of its live entries up to about this size (``benchmarks/bench_core_step.py``)."""
 
 
 def _depth(n):
@@ -48,16 +58,36 @@ def _depth(n):
     return (n - 1).bit_length()
 
 
+def node_rows(layout, shape):
+    """Return (first, n_rows): the node ids of the tree are first .. first + n_rows - 1.
+
+    Internal heap keys are 1 .. 2^depth - 1; the factored ids k * N + d run from N to
+    (2^max depth - 1) N + N - 1.
+    """
+    if layout == 'factored':
+        n = len(shape)
+        return n, ((1 << max(_depth(p) for p in shape)) - 1) * n
+    return 1, (1 << sum(_depth(p) for p in shape)) - 1
+
+
+def uses_dense_store(layout, shape, n_features):
+    """Return True when store='auto' picks the ``DenseNodeStore`` (class docstring)."""
+    return node_rows(layout, shape)[1] * n_features <= DENSE_STORE_MAX_ENTRIES
+
+
 class NdTreePolicy:
-    """Stochastic binary-tree policy over an action grid of ``shape``, theta in a sparse store.
+    """Stochastic binary-tree policy over an action grid of ``shape``, theta in a node store.
 
     Same interface as ``BinaryTreePolicy`` (``sample_sparse``, ``probs``, ``log_prob``,
-    ``eligibility``), except that theta lives in ``store`` (``SparseNodeStore``) and the path
-    rows are node ids (heap keys, module docstring). ``prune_tol`` is the store's trace pruning
-    (0 = exact).
+    ``eligibility``), except that theta lives in ``store`` and the path rows are node ids
+    (heap keys, module docstring). ``store``: 'dense' (``DenseNodeStore``), 'sparse'
+    (``SparseNodeStore``) or 'auto': dense when ``n_rows`` x n_features <=
+    DENSE_STORE_MAX_ENTRIES. ``prune_tol`` is the sparse store's trace pruning (0 = exact);
+    the dense store is always exact.
     """
 
-    def __init__(self, shape, n_features, layout='alternating', prune_tol=PRUNE_TOL):
+    def __init__(self, shape, n_features, layout='alternating', prune_tol=PRUNE_TOL,
+                 store='auto'):
         self.shape = check_shape(shape)
         self.n_features = check_positive_int(n_features, 'n_features')
         if layout not in LAYOUTS:
@@ -66,7 +96,9 @@ class NdTreePolicy:
         self.n_dims = len(self.shape)
         self.n_actions = math.prod(self.shape)
         self.strides = tuple(math.prod(self.shape[d + 1:]) for d in range(self.n_dims))
-        self.store = SparseNodeStore(self.n_features, prune_tol)
+        prune_tol = check_rate(prune_tol, 'prune_tol', 0.0, 1.0)
+        if store not in STORES:
+            raise ValueError(f'store must be one of {", ".join(STORES)}, got {store!r}')
         if layout == 'factored':
             # (joint d, P_d, stride_d, depth_d) of every joint with a decision to make.
             self.trees = tuple((d, n, self.strides[d], _depth(n))
@@ -83,6 +115,13 @@ class NdTreePolicy:
         if top * self.n_features >= 1 << 62:
             raise ValueError(f'a tree over {self.shape} with {self.n_features} features has '
                              f'node ids beyond the 2^62 keys of the store')
+        first, self.n_rows = node_rows(layout, self.shape)
+        if store == 'auto':
+            store = 'dense' if uses_dense_store(layout, self.shape, self.n_features) \
+                else 'sparse'
+        self.dense = store == 'dense'
+        self.store = DenseNodeStore(self.n_features, self.n_rows, first) if self.dense \
+            else SparseNodeStore(self.n_features, prune_tol)
 
     # The implicit trees.
     def _joint(self, t, size):

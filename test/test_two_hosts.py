@@ -50,12 +50,10 @@ def test_loss_and_delay_give_the_same_steps(tmp_path, one_host, fault):
     # tc netem where the kernel has it, else the harness's relay between the hosts.
     with hosts.TwoHosts(relay=NETEM is not None) as net:
         net.impair(**fault)
-        # A lost command waits for the middleware's repair (up to seconds): a stale_timeout
-        # of 1 s would call that STALE and start a fresh transition, which changes what is
-        # learned. Lockstep is judged here, so the watchdog is given 30 s.
+        # A lost command may wait for the middleware's repair past stale_timeout (STALE);
+        # in lockstep the transition waits too, so nothing learned changes.
         code, _ = graph.run_graph('a', FAULT_STEPS, SEED, tmp_path, progress=False,
-                                  domain_id=fresh_domain(), net=net,
-                                  extra=['-p', 'stale_timeout:=30.0'])
+                                  domain_id=fresh_domain(), net=net)
         assert code == 0, (tmp_path / 'learner.log').read_text()
     steps = (tmp_path / 'steps.csv').read_bytes()
     assert steps.count(b'\n') == FAULT_STEPS + 1
@@ -65,12 +63,12 @@ def test_loss_and_delay_give_the_same_steps(tmp_path, one_host, fault):
         assert info['counters']['resent_commands'] >= 1
 
 
-def test_a_3_s_cut_gives_stale_then_resumes_without_losing_a_step(tmp_path):
-    steps = 600
+def test_a_3_s_cut_gives_stale_then_resumes_without_losing_a_step(tmp_path, one_host):
+    steps = STEPS
     cut = []
 
     def on_step(done):
-        if done >= 200 and not cut:
+        if done >= STEPS // 2 and not cut:
             cut.append(net.cut_later(3.0))
     with hosts.TwoHosts() as net:
         _, info = run(tmp_path, net, steps=steps, on_step=on_step)
@@ -81,7 +79,9 @@ def test_a_3_s_cut_gives_stale_then_resumes_without_losing_a_step(tmp_path):
     log = (tmp_path / 'learner.log').read_text()
     stale = log.find('STALE: no')
     assert stale >= 0, log
-    assert log.find('sensors back: fresh transition', stale) > stale, log
+    assert log.find('sensors back: the transition goes on', stale) > stale, log
     counters = info['counters']
     assert counters['stale_events'] >= 1 and counters['resent_commands'] >= 1
-    assert info['steps'] == steps and info['fresh_transitions'] >= 2
+    # Lockstep: the simulation waited for the link as well, so the run is the uncut one.
+    assert info['steps'] == steps and info['fresh_transitions'] == 1
+    assert (tmp_path / 'steps.csv').read_bytes() == one_host

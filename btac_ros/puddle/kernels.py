@@ -339,12 +339,14 @@ def softmax_probs(pi, actor, sc, idx, val):
 @njit(**JIT)
 def softmax_sample(pi, u):
     """Return the number of k with cumsum(pi)_k <= u, capped at m - 1 (``sample_sparse``)."""
+    a = pi.size - 1
     cdf = 0.0
     for k in range(pi.size):
         cdf += pi[k]
         if u < cdf:
-            return k
-    return pi.size - 1
+            a = k
+            break
+    return a
 
 
 @njit(**JIT)
@@ -482,7 +484,8 @@ def run_flat_ac(m, rates, max_steps, prune, tiles, d, w, theta, costs):
         t = 0
         while True:
             softmax_probs(pi, actor, sc_pi, idx, val)
-            a = softmax_sample(pi, agent_uniform(rng, u_agent, pos, replay))
+            u = stream_next(u_agent, pos, 0) if replay else next_uniform(rng)  # agent_uniform
+            a = softmax_sample(pi, u)
             x2, y2, r, terminated = env_step(x, y, dx[a], dy[a],
                                              *move_noise(rng, z_env, pos, replay))
             t += 1

@@ -358,13 +358,22 @@ class LearnerNode:
         if changed and state == STALE:
             self.counters.add('stale_events')
             stale = ', '.join(self.watchdog.stale_streams(now))
-            self.log.warning(f'STALE: no {stale} for {self.cfg.stale_timeout} s; holding the '
-                             'last command, learning stopped')
-            self.ctl.interrupt()
+            if self.realtime:
+                self.log.warning(f'STALE: no {stale} for {self.cfg.stale_timeout} s; holding '
+                                 'the last command, learning stopped')
+                self.ctl.interrupt()
+            else:
+                # Lockstep: the simulation waits for the command too, so the transition in
+                # progress stays valid (a restarted simulator shows as time going back).
+                self.log.warning(f'STALE: no {stale} for {self.cfg.stale_timeout} s; '
+                                 're-sending the last command, the transition waits')
             self._publish_diagnostics()
         elif changed and state == OK:
-            self.log.info('sensors back: fresh transition' if self.watchdog.stale_events
-                          else 'sensors OK')
+            if not self.watchdog.stale_events:
+                self.log.info('sensors OK')
+            else:
+                self.log.info('sensors back: fresh transition' if self.realtime
+                              else 'sensors back: the transition goes on (lockstep)')
             self._publish_diagnostics()
         return state
 

@@ -1,15 +1,19 @@
 """Write config/*.yaml from the nodes' config dataclasses (the one source of every default).
 
-Run ``python tools/write_config.py`` after changing a config dataclass; test/test_config_files.py
-fails while a file is out of date.
+``learner.yaml``, ``simulator.yaml`` and ``servo_driver.yaml`` hold every parameter of their
+node; ``robot_<name>.yaml`` holds the learner parameters that match one simulated robot
+(``btac_ros/robots/models.py``), to load with ``--params-file`` on top of the defaults. Run
+``python tools/write_config.py`` after changing a config dataclass or a robot;
+test/test_config_files.py fails while a file is out of date.
 """
 import pathlib
 import sys
 
 from btac_ros.control.config import LEARNER_PARAMS
-from btac_ros.core.settings import param_table, param_yaml
+from btac_ros.core.settings import Param, param_table, param_yaml
 from btac_ros.drivers.config import ServoDriverConfig
 from btac_ros.robots.config import SIMULATOR_PARAMS
+from btac_ros.robots.models import MODELS
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 FILES = {
@@ -23,10 +27,26 @@ FILES = {
 }
 
 
+def robot_params(robot):
+    """Return the learner's Param rows that match ``robot`` (joints, limits, tree layout)."""
+    m = MODELS[robot]
+    docs = {p.name: p.description for p in LEARNER_PARAMS}
+    values = {'joints': list(m.joint_names), 'positions': m.servo.positions,
+              'joint_low': list(m.servo.low), 'joint_high': list(m.servo.high),
+              'tree_layout': m.tree_layout}
+    return tuple(Param(k, v, docs[k]) for k, v in values.items())
+
+
 def texts():
     """Return {path: text} of every generated config file."""
-    return {ROOT / 'config' / f'{node}.yaml': param_yaml(node, params, header)
-            for node, (params, header) in FILES.items()}
+    out = {ROOT / 'config' / f'{node}.yaml': param_yaml(node, params, header)
+           for node, (params, header) in FILES.items()}
+    for robot, m in MODELS.items():
+        out[ROOT / 'config' / f'robot_{robot}.yaml'] = param_yaml(
+            'learner', robot_params(robot),
+            f'Learner parameters for simulated Robot {robot.upper()} ({m.title}): '
+            f'`--params-file config/robot_{robot}.yaml`.')
+    return out
 
 
 def main():

@@ -45,8 +45,8 @@ def add_arguments(parser):
     parser.add_argument('--algorithm', default='btac', choices=ALGORITHMS,
                         help='learner algorithm (btac)')
     parser.add_argument('--params-file', metavar='YAML',
-                        help='learner parameter file (e.g. config/robot_c.yaml); the run '
-                             'sets mode, seed, limits and paths on top of it')
+                        help="learner parameter file; the run sets mode, seed, the robot's "
+                             'joints, limits and tree layout, and paths on top of it')
     parser.add_argument('--timeout', type=positive_float, default=None,
                         help='give up after this many s (default: generous for --steps)')
     parser.add_argument('--no-progress', action='store_true', help='no progress bar')
@@ -106,6 +106,7 @@ def node_commands(robot, steps, seed, out, realtime=False, algorithm='btac', ext
                *(['--params-file', str(params_file)] if params_file else []),
                *params(mode=mode, seed=learner_seed, algorithm=algorithm, max_steps=steps,
                        joints=list(robot_model.joint_names),
+                       tree_layout=robot_model.tree_layout,
                        joint_low=list(servo.low), joint_high=list(servo.high),
                        positions=servo.positions, use_sim_time=sim_time,
                        checkpoint_path=out / 'checkpoint.npz', steps_csv=out / 'steps.csv',

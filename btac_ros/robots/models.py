@@ -41,6 +41,10 @@ class RobotModel:
         Default physics rate of the simulation in Hz.
     contact_erp : float or None
         Bullet's contact error reduction per physics step (None: Bullet's default, 0.2).
+    tree_layout : str
+        The learner's tree layout for this robot (``config/robot_<name>.yaml``, ``btac
+        graph``): the paper's 'alternating' for A and B; 'factored' for C, where it learns
+        the gait and the alternating tree does not (docs/robots.md).
 
     """
 
@@ -52,6 +56,7 @@ class RobotModel:
     gait: tuple
     physics_hz: float = 240.0
     contact_erp: float = None
+    tree_layout: str = 'alternating'
 
     def __post_init__(self):
         n = len(self.joint_names)
@@ -98,7 +103,7 @@ MODELS = {
         ('fl_hip', 'fl_knee', 'fr_hip', 'fr_knee', 'rl_hip', 'rl_knee', 'rr_hip', 'rr_knee'),
         ServoConfig(low=(-0.5, -0.5) * 4, high=(0.5, 0.5) * 4, max_speed=2.5),
         ((1, 1, 6, 4, 6, 4, 1, 1), (6, 4, 1, 1, 1, 1, 6, 4)), physics_hz=120.0,
-        contact_erp=0.5),
+        contact_erp=0.5, tree_layout='factored'),
 }
 
 ROBOTS = tuple(MODELS)

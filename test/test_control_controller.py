@@ -14,7 +14,7 @@ from btac_ros.core.agents import make_agent, make_coder, state_point
 def fake_world(ctl, steps, start=0, rng_seed=5):
     """Drive ``ctl`` with a toy plant: pulses depend on the command; return the commands."""
     rng = np.random.default_rng(rng_seed)
-    count, measured, cmds = start, np.zeros(2), []
+    count, measured, cmds = start, np.zeros(ctl.cfg.n_joints), []
     for _ in range(steps):
         cmd, _, _ = ctl.act(count, measured)
         cmds.append(cmd)
@@ -169,6 +169,23 @@ def test_checkpoint_restore_resumes_parameters_rng_and_step(tmp_path):
     for k, v in params(ctl).items():
         np.testing.assert_array_equal(params(twin)[k], v)
     # Both start a fresh transition from here and act identically.
+    ctl.interrupt()
+    np.testing.assert_array_equal(fake_world(ctl, 30, rng_seed=9),
+                                  fake_world(twin, 30, rng_seed=9))
+
+
+def test_an_eight_joint_sparse_learner_resumes_from_its_checkpoint(tmp_path):
+    cfg = n_joint_config((8,) * 8, seed=3)
+    ctl = LearningController(cfg)
+    assert ctl.agent.store is not None  # the implicit tree with the sparse store
+    fake_world(ctl, 60)
+    save_checkpoint(tmp_path / 'c.npz', **ctl.checkpoint())
+    twin = LearningController(cfg)
+    twin.restore(load_checkpoint(tmp_path / 'c.npz', config_hash=cfg.learner_hash(),
+                                 shapes=twin.param_shapes()))
+    for k, v in params(ctl).items():
+        assert params(twin)[k].dtype == v.dtype
+        np.testing.assert_array_equal(params(twin)[k], v)
     ctl.interrupt()
     np.testing.assert_array_equal(fake_world(ctl, 30, rng_seed=9),
                                   fake_world(twin, 30, rng_seed=9))

@@ -73,8 +73,9 @@ def remove_stale_temporaries(path):
 def load_checkpoint(path, *, config_hash, shapes):
     """Read a checkpoint; return dict(params, step, rng_state, extra, live).
 
-    ``shapes`` maps each parameter name to its expected shape. Raises CheckpointError
-    naming what is wrong (file, version, config hash, a parameter's shape or finiteness).
+    ``shapes`` maps each parameter name to its expected shape (None: any length). Raises
+    CheckpointError naming what is wrong (file, version, config hash, a parameter's shape or
+    finiteness).
     """
     path = pathlib.Path(path)
     try:
@@ -97,12 +98,14 @@ def load_checkpoint(path, *, config_hash, shapes):
         value = data.get(f'param/{name}')
         if value is None:
             raise CheckpointError(f'checkpoint {path}: missing parameter {name!r}')
-        if value.shape != tuple(shape):
+        if len(value.shape) != len(shape) or any(
+                want is not None and want != got for want, got in zip(shape, value.shape)):
             raise CheckpointError(f'checkpoint {path}: parameter {name!r} has shape '
                                   f'{value.shape}, expected {tuple(shape)}')
-        if not np.all(np.isfinite(value)):
+        if value.dtype.kind not in 'iuf' or not np.all(np.isfinite(value)):
             raise CheckpointError(f'checkpoint {path}: parameter {name!r} is not finite')
-        params[name] = value.astype(np.float64)
+        # Integer arrays (the sparse store's node and feature ids) stay integers.
+        params[name] = value if value.dtype.kind in 'iu' else value.astype(np.float64)
     try:
         rng_state = json.loads(str(data['rng_state']))
     except ValueError as exc:

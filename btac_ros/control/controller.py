@@ -128,9 +128,14 @@ class LearningController:
         self.cfg = cfg
 
     def interrupt(self):
-        """End the current transition (sensor gap, reset): the next step starts fresh."""
+        """End the current transition (sensor gap, reset): the next step starts fresh.
+
+        The fresh start's state comes from the joint states: after a gap or a reset the
+        last command need not be where the joints are.
+        """
         self.in_transition = False
         self.encoder.reset()
+        self.command = None
 
     @property
     def distance_m(self):
@@ -139,8 +144,8 @@ class LearningController:
 
     # -- checkpoints ---------------------------------------------------------------------
     def param_shapes(self):
-        """Return {name: shape} of the learned parameters."""
-        return {k: v.shape for k, v in self.agent.state_dict().items()}
+        """Return {name: shape} of the learned parameters (None: a length that grows)."""
+        return self.agent.state_shapes()
 
     def checkpoint(self):
         """Return the keyword arguments of ``save_checkpoint`` for the current state."""

@@ -155,6 +155,13 @@ class ActorCritic:
         return {'w': self.critic.w.copy(), 'theta_nodes': nodes, 'theta_features': features,
                 'theta': theta}
 
+    def state_shapes(self):
+        """Return {key: shape} of ``state_dict``; None stands for a length that grows."""
+        if self.store is None:
+            return {'w': self.critic.w.shape, 'theta': self.policy.theta.shape}
+        return {'w': self.critic.w.shape, 'theta_nodes': (None,), 'theta_features': (None,),
+                'theta': (None,)}
+
     def load_state_dict(self, state):
         """Load parameters (shapes checked, ValueError naming the key); ends the episode."""
         if self.store is None:

@@ -48,9 +48,10 @@ LAYOUTS = ('alternating', 'sequential', 'factored')
 MAX_ENUMERATED_ACTIONS = 1 << 20  # ``probs`` lists every action only up to this many
 STORES = ('auto', 'dense', 'sparse')
 DENSE_STORE_MAX_ENTRIES = 1 << 18
-"""'auto' picks the dense store up to this many rows x features (2 MB per array): its trace
-steps are dense array operations on every live row each step, cheaper than the sparse store's
-indexed updates of its live entries up to about this size (``benchmarks/bench_core_step.py``)."""
+"""'auto' picks the dense store up to this many rows x features (2 MB per array). Its trace
+steps are dense passes over the live rows (every row once the traces have spread), cheaper per
+entry than the sparse store's indexed updates; but they grow with the tree, while the sparse
+store's grow with the live traces only."""
 
 
 def _depth(n):

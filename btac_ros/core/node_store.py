@@ -267,7 +267,6 @@ class DenseNodeStore:
         self.n_features = check_positive_int(n_features, 'n_features')
         self.n_rows = check_positive_int(n_rows, 'n_rows')
         self.first = int(first)
-        self.prune_tol = 0.0
         shape = (self.n_rows, self.n_features)
         self.theta = np.zeros(shape)
         self.e_pi = np.zeros(shape)
@@ -300,9 +299,6 @@ class DenseNodeStore:
         return max(self._hi - self._lo, 0) * self.n_features
 
     # The trace rules (sec. 3.3 steps (6) and (7)).
-    def hint(self, rows, slots):
-        """Do nothing: a dense store needs no look-up (``SparseNodeStore.hint``'s interface)."""
-
     def accumulate(self, rows, coef, idx, val):
         """Sec. 3.3 step (6) with eq. (9): e_pi_ji <- coef_j x_i + e_pi_ji on the path.
 

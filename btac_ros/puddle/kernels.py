@@ -33,8 +33,9 @@ numba counts references to arrays: taking an array out of a tuple (``Draws``,
 end up in the same compiled function. The learners therefore take ``Draws`` and
 ``Tiles`` apart once, before the episode loop, and hand the arrays to the helpers
 called per step (``move_noise`` is not inlined). For the same reason the tree walk of
-sec. 3.3 step (3) is written out in ``run_btac`` on the helper ``node_prob``: as one helper
-of its own it nearly doubled the cost of a step at m = 4.
+sec. 3.3 step (3) is written out in ``run_btac`` on the helper ``node_prob`` (as one helper
+of its own it nearly doubled the cost of a step at m = 4), and so are a few small pieces
+the A/B runs of ``benchmarks/bench_puddle.py`` found slower as calls.
 """
 import math
 from typing import NamedTuple
@@ -321,22 +322,6 @@ def tree_actor_update(actor, sc, path, coef, n_path, n, idx, val, alpha_pi, delt
 # ---------------------------------------------- flat (Boltzmann) actor (sec. 3.5)
 
 @njit(**JIT)
-def softmax_probs(pi, actor, sc, idx, val):
-    """Pr(a_k|s) = exp(theta_k . x) / sum_j exp(theta_j . x), eq. (10), into pi.
-
-    As ``SoftmaxPolicy.probs_sparse``, after subtracting the largest preference.
-    """
-    row_values(pi, actor, sc, idx, val)
-    top = pi.max()
-    total = 0.0
-    for k in range(pi.size):
-        pi[k] = math.exp(pi[k] - top)
-        total += pi[k]
-    for k in range(pi.size):
-        pi[k] /= total
-
-
-@njit(**JIT)
 def softmax_sample(pi, u):
     """Return the number of k with cumsum(pi)_k <= u, capped at m - 1 (``sample_sparse``)."""
     a = pi.size - 1
@@ -483,7 +468,17 @@ def run_flat_ac(m, rates, max_steps, prune, tiles, d, w, theta, costs):
         cost = 0.0
         t = 0
         while True:
-            softmax_probs(pi, actor, sc_pi, idx, val)
+            # Pr(a_k|s) = exp(theta_k . x) / sum_j exp(theta_j . x), eq. (10), after subtracting
+            # the largest preference (``SoftmaxPolicy.probs_sparse``; written out: as a call
+            # it adds ~8 % to a step).
+            row_values(pi, actor, sc_pi, idx, val)
+            top = pi.max()
+            total_p = 0.0
+            for k in range(m):
+                pi[k] = math.exp(pi[k] - top)
+                total_p += pi[k]
+            for k in range(m):
+                pi[k] /= total_p
             u = stream_next(u_agent, pos, 0) if replay else next_uniform(rng)  # agent_uniform
             a = softmax_sample(pi, u)
             x2, y2, r, terminated = env_step(x, y, dx[a], dy[a],

@@ -1,13 +1,13 @@
-"""README figures of the robots: a rendered picture and the servo-lag trace."""
+"""Figures of the robots (docs/robots.md): a rendered picture and the servo-lag trace."""
 import numpy as np
 
 from btac_ros.robots.crawler import CrawlerSim
-from btac_ros.robots.figures import servo_trace, snapshot
+from btac_ros.experiments.robot_figures import servo_trace
 
 
-def test_snapshot_shows_the_robot():
+def test_camera_image_shows_the_robot():
     with CrawlerSim('a') as sim:
-        image = snapshot(sim, width=64, height=48)
+        image = sim.camera_image(width=64, height=48)
     assert image.shape == (48, 64, 3) and image.dtype == np.uint8
     assert len(np.unique(image.reshape(-1, 3), axis=0)) > 10  # not a blank frame
 

@@ -61,9 +61,8 @@ def curve(bag, distance_topic=None, reward_topic=None):
 
 def draw(path, step, distance_cm, reward, title):
     """Write the two panels: learning curve and reward histogram."""
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
+    from btac_ros.experiments.plotting import pyplot
+    plt = pyplot()
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4))
     ax1.plot(step, distance_cm, lw=1.5)
     ax1.set_xlabel('step')

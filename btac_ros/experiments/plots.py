@@ -1,5 +1,5 @@
 """Learning-curve figures for the puddle-world sweep (paper Figs. 7, 8, 10, 11, 12)."""
-import matplotlib
+from btac_ros.experiments.plotting import pyplot
 
 TITLES = {
     'btac': 'Binary-tree actor-critic (paper Fig. 7)',
@@ -8,13 +8,6 @@ TITLES = {
     'q': 'Q-learning, epsilon-greedy (paper Fig. 11)',
     'sarsa': 'SARSA(lambda), epsilon-greedy (paper Fig. 12)',
 }
-
-
-def pyplot():
-    """Return ``matplotlib.pyplot`` on the file-only Agg backend (selected here, once)."""
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-    return plt
 
 
 def plot_curves(path, algorithm, curves, optimum, n_runs):

@@ -309,6 +309,22 @@ class CrawlerSim:
         pos, orn = pb.getBasePositionAndOrientation(self._body, physicsClientId=self._cid)
         return np.array(pos), np.array(orn)
 
+    def camera_image(self, *, width=320, height=240, yaw=35.0, pitch=-25.0, distance=0.35):
+        """Return an RGB image, uint8[height, width, 3], of the robot seen from the left.
+
+        PyBullet's CPU renderer, so it works in DIRECT mode without a display.
+        """
+        pos, _ = self.base_pose()
+        view = pb.computeViewMatrixFromYawPitchRoll(
+            cameraTargetPosition=[pos[0] + 0.04, pos[1], 0.02], distance=distance, yaw=yaw,
+            pitch=pitch, roll=0.0, upAxisIndex=2)
+        proj = pb.computeProjectionMatrixFOV(fov=50.0, aspect=width / height, nearVal=0.01,
+                                             farVal=2.0)
+        _, _, rgba, _, _ = pb.getCameraImage(width, height, view, proj,
+                                             renderer=pb.ER_TINY_RENDERER,
+                                             physicsClientId=self._cid)
+        return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3]
+
     def close(self):
         """Disconnect the physics client (idempotent)."""
         if getattr(self, '_cid', -1) >= 0:

@@ -1,6 +1,6 @@
-"""Figures of the simulated robots for the README (PyBullet's CPU renderer, DIRECT mode).
+"""Figures of the simulated robots for docs/robots.md (PyBullet's CPU renderer, DIRECT mode).
 
-``python -m btac_ros.robots.figures docs/figures`` writes ``robot_models.png`` (Robots A, B
+``python -m btac_ros.experiments.robot_figures docs/figures`` writes ``robot_models.png`` (Robots A, B
 and C in the poses of their hand-written gaits) and ``robot_servo_lag.png`` (commanded vs
 measured angles of the first two joints during the gaits: the servo lag behind the hidden
 state).
@@ -10,23 +10,10 @@ import sys
 
 import numpy as np
 
-from btac_ros.robots.crawler import CrawlerSim, pb
+from btac_ros.experiments.plotting import pyplot
+from btac_ros.robots.crawler import CrawlerSim
 from btac_ros.robots.gaits import gait
 from btac_ros.robots.models import ROBOTS
-
-
-def snapshot(sim, *, width=320, height=240, yaw=35.0, pitch=-25.0, distance=0.35):
-    """Return an RGB image, uint8[height, width, 3], of ``sim``'s robot seen from the left."""
-    pos, _ = sim.base_pose()
-    view = pb.computeViewMatrixFromYawPitchRoll(
-        cameraTargetPosition=[pos[0] + 0.04, pos[1], 0.02], distance=distance, yaw=yaw,
-        pitch=pitch, roll=0.0, upAxisIndex=2)
-    proj = pb.computeProjectionMatrixFOV(fov=50.0, aspect=width / height, nearVal=0.01,
-                                         farVal=2.0)
-    _, _, rgba, _, _ = pb.getCameraImage(width, height, view, proj,
-                                         renderer=pb.ER_TINY_RENDERER,
-                                         physicsClientId=sim._cid)
-    return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3]
 
 
 def gait_strip(robot, width=320, height=240):
@@ -37,7 +24,7 @@ def gait_strip(robot, width=320, height=240):
         sim.reset(start_index=cycle[-1])
         for index in cycle[:4]:
             sim.step_period(sim.index_angles(index))
-            images.append((index, snapshot(sim, width=width, height=height)))
+            images.append((index, sim.camera_image(width=width, height=height)))
     return images
 
 
@@ -62,9 +49,7 @@ def main(argv=None):
     argv = sys.argv[1:] if argv is None else argv
     folder = pathlib.Path(argv[0] if argv else 'docs/figures')
     folder.mkdir(parents=True, exist_ok=True)
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
+    plt = pyplot()
     fig, axes = plt.subplots(len(ROBOTS), 4, figsize=(12, 2.4 * len(ROBOTS)))
     for row, robot in zip(axes, ROBOTS):
         for ax in row:

@@ -1,9 +1,9 @@
 """Figures of the simulated robots for docs/robots.md (PyBullet's CPU renderer, DIRECT mode).
 
-``python -m btac_ros.experiments.robot_figures docs/figures`` writes ``robot_models.png`` (Robots A, B
-and C in the poses of their hand-written gaits) and ``robot_servo_lag.png`` (commanded vs
-measured angles of the first two joints during the gaits: the servo lag behind the hidden
-state).
+``python -m btac_ros.experiments.robot_figures docs/figures`` writes ``robot_models.png``
+(Robots A, B and C in the poses of their hand-written gaits) and ``robot_servo_lag.png``
+(commanded vs measured angles of the first two joints during the gaits: the servo lag behind
+the hidden state).
 """
 import pathlib
 import sys

@@ -220,8 +220,9 @@ def stop(*procs):
 
 
 def check_driver_argv(ns, *extra):
-    # Discovery takes about 2 s here; a complete graph ends the wait early.
-    return [sys.executable, '-m', 'btac_ros.cli', 'check-driver', '--duration', '1',
+    # Discovery takes about 2 s here; a complete graph ends the wait early. 3 s of listening:
+    # some 18 processes start together on 2 cores, so a driver may be starved for a second.
+    return [sys.executable, '-m', 'btac_ros.cli', 'check-driver', '--duration', '3',
             '--discovery-timeout', '8', '--namespace', ns, *extra]
 
 

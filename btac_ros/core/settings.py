@@ -121,8 +121,17 @@ RATE_NAMES = tuple(f.name for f in fields(RobotSettings))
 
 PAPER_PUDDLE = PuddleSettings()
 PAPER_ROBOT = RobotSettings()
-ROBOT_PROFILES = {'paper': PAPER_ROBOT}
-"""Named robot settings profiles; 'paper' is the reproduction (sec. 5)."""
+# Departure from the paper (sec. 5 uses alpha_pi = 0.1, lambda = 0.9): the rates chosen by the
+# `btac sweep` study (docs/tuning.md) on seeds 0-19 for both simulated robots, reported there
+# on the held-out seeds 1000-1019. The other rates stay the paper's.
+TUNED_ROBOT = RobotSettings(
+    alpha_pi=0.2,  # docs/tuning.md: Robot B needs 0.2-0.3, Robot A loses little at 0.2
+    lambda_v=0.95,  # docs/tuning.md: longer traces lift Robot A (0.5 fails there)
+    lambda_pi=0.95,  # docs/tuning.md: set with lambda_v (the study's 'lambda')
+)
+ROBOT_PROFILES = {'paper': PAPER_ROBOT, 'tuned': TUNED_ROBOT}
+"""Named robot settings profiles; 'paper' is the reproduction (sec. 5), 'tuned' the
+simulated robots' held-out winner of docs/tuning.md (a departure from the paper)."""
 
 
 @dataclass(frozen=True)

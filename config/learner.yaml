@@ -1,4 +1,12 @@
-# Learner node defaults; `learner --help` lists the same. [live]: settable while running.
+# Learner node defaults; `learner --help` lists the same.
+# [live]: settable while running.
+#
+# The rates below are the paper's (sec. 5), `btac robot --settings paper`. Start a real robot
+# with them: they are what the paper ran on its hobby-servo robots. The 'tuned' profile,
+# `--settings tuned`:
+#   alpha_pi 0.2, lambda_v 0.95, lambda_pi 0.95
+# learned faster on the simulated robots (docs/tuning.md, a departure from the paper); try it
+# when learning is too slow, by setting those parameters.
 learner:
   ros__parameters:
     # joint names (1 to 32); order of the command array

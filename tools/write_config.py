@@ -10,15 +10,26 @@ import pathlib
 import sys
 
 from btac_ros.control.config import LEARNER_PARAMS
-from btac_ros.core.settings import Param, param_table, param_yaml
+from btac_ros.core.settings import PAPER_ROBOT, Param, param_table, param_yaml, RATE_NAMES, \
+    TUNED_ROBOT
 from btac_ros.drivers.config import ServoDriverConfig
 from btac_ros.robots.config import SIMULATOR_PARAMS
 from btac_ros.robots.models import MODELS
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
+TUNED = ', '.join(f'{k} {getattr(TUNED_ROBOT, k):g}' for k in RATE_NAMES
+                  if getattr(TUNED_ROBOT, k) != getattr(PAPER_ROBOT, k))
+LEARNER_HEADER = f"""Learner node defaults; `learner --help` lists the same.
+[live]: settable while running.
+
+The rates below are the paper's (sec. 5), `btac robot --settings paper`. Start a real robot
+with them: they are what the paper ran on its hobby-servo robots. The 'tuned' profile,
+`--settings tuned`:
+  {TUNED}
+learned faster on the simulated robots (docs/tuning.md, a departure from the paper); try it
+when learning is too slow, by setting those parameters."""
 FILES = {
-    'learner': (LEARNER_PARAMS, 'Learner node defaults; `learner --help` lists the same. '
-                                '[live]: settable while running.'),
+    'learner': (LEARNER_PARAMS, LEARNER_HEADER),
     'simulator': (SIMULATOR_PARAMS, 'Simulator node defaults; `simulator --help` lists the '
                                     'same.'),
     'servo_driver': (param_table(ServoDriverConfig),

@@ -129,9 +129,19 @@ TUNED_ROBOT = RobotSettings(
     lambda_v=0.95,  # docs/tuning.md: longer traces lift Robot A (0.5 fails there)
     lambda_pi=0.95,  # docs/tuning.md: set with lambda_v (the study's 'lambda')
 )
-ROBOT_PROFILES = {'paper': PAPER_ROBOT, 'tuned': TUNED_ROBOT}
-"""Named robot settings profiles; 'paper' is the reproduction (sec. 5), 'tuned' the
-simulated robots' held-out winner of docs/tuning.md (a departure from the paper)."""
+# Departures from the paper too: the best setting of each simulated robot (docs/tuning.md).
+# A and B were chosen on seeds 0-19 and reported on the held-out seeds 1000-1019; C, which is
+# not in the study's sweep, on seeds 0-3 (docs/robots.md).
+TUNED_ROBOTS = {
+    'a': RobotSettings(lambda_v=0.95, lambda_pi=0.95),  # docs/tuning.md: longer traces
+    'b': RobotSettings(alpha_pi=0.3),  # docs/tuning.md: a faster actor
+    'c': RobotSettings(alpha_v=0.2, alpha_pi=0.2),  # docs/robots.md: unit-norm pair coding
+}
+ROBOT_PROFILES = {'paper': PAPER_ROBOT, 'tuned': TUNED_ROBOT,
+                  **{f'tuned-{robot}': rates for robot, rates in TUNED_ROBOTS.items()}}
+"""Named robot settings profiles; 'paper' is the reproduction (sec. 5), 'tuned' the one
+setting for all simulated robots of docs/tuning.md, 'tuned-<robot>' each robot's own (all
+departures from the paper)."""
 
 
 @dataclass(frozen=True)
@@ -164,10 +174,11 @@ def _yaml_value(value):
 def param_yaml(node, params, header):
     """Return the text of ``config/<node>.yaml``: every parameter, its meaning as a comment.
 
-    The files in ``config/`` are this text (a test compares them); ``header`` is the first
-    comment line.
+    The files in ``config/`` are this text (a test compares them); ``header`` is the opening
+    comment (one or more lines).
     """
-    lines = [f'# {header}', f'{node}:', '  ros__parameters:']
+    lines = [f'# {line}'.rstrip() for line in header.splitlines()]
+    lines += [f'{node}:', '  ros__parameters:']
     for p in params:
         lines.append(f'    # {p.description}' + (' [live]' if p.live else ''))
         lines.append(f'    {p.name}: {_yaml_value(p.default)}')

@@ -54,6 +54,9 @@ LEARNERS = ('btac',) + tuple(f'btac-{layout}' for layout in TREE_LAYOUTS) + ('fl
                                                                             'flat-factored')
 REFERENCES = ('random',)  # optional: uniformly random actions, for comparison
 ALGORITHMS = LEARNERS + REFERENCES
+DEFAULT_ALGORITHMS = ('btac', 'flat')  # Fig. 14
+# Robot C: the flat actor over 8^8 joint actions does not fit (max_actor_mb).
+DEFAULT_ALGORITHMS_C = ('btac', 'btac-sequential', 'btac-factored', 'flat-factored', 'random')
 DEFAULT_STEPS = {'a': PAPER_TASK.steps, 'b': PAPER_TASK.steps, 'c': 5000}
 SPEED_WINDOW = 200  # steps of the trailing window that defines "gait speed at step t"
 LAST = 1000  # the summary's "distance over the last 1000 steps"
@@ -83,8 +86,10 @@ def add_arguments(parser):
                         help='base seed; run k uses seed + k (0)')
     parser.add_argument('--robots', type=comma_list(ROBOTS), default=('a', 'b'),
                         help=f'comma list of {", ".join(ROBOTS)} (a,b)')
-    parser.add_argument('--algorithms', type=comma_list(ALGORITHMS), default=('btac', 'flat'),
-                        help=f'comma list of {", ".join(ALGORITHMS)} (btac,flat)')
+    parser.add_argument('--algorithms', type=comma_list(ALGORITHMS), default=None,
+                        help=f'comma list of {", ".join(ALGORITHMS)} (default '
+                             f'{",".join(DEFAULT_ALGORITHMS)}; with robot c '
+                             f'{",".join(DEFAULT_ALGORITHMS_C)})')
     parser.add_argument('--settings', choices=tuple(ROBOT_PROFILES), default='paper',
                         help="learner rates: 'paper' (sec. 5, the reproduction) or another "
                              'profile of btac_ros.core.settings.ROBOT_PROFILES (paper)')
@@ -322,9 +327,8 @@ LABELS = {'btac': 'binary-tree AC', 'flat': 'flat AC', 'random': 'random actions
 
 def plot(path, results, robots, algorithms, seeds, steps, cm_per_pulse=CM_PER_PULSE):
     """Save the Fig. 14 analogue: accumulated distance vs step, one panel per robot."""
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
+    from btac_ros.experiments.plotting import pyplot
+    plt = pyplot()
     fig, axes = plt.subplots(1, len(robots), figsize=(5.5 * len(robots), 4), squeeze=False)
     for ax, r in zip(axes[0], robots):
         t = np.arange(1, steps[r] + 1)
@@ -380,6 +384,8 @@ def run(args):
         return 2
     out.mkdir(parents=True, exist_ok=True)
     robots, algorithms = args.robots, args.algorithms
+    if algorithms is None:
+        algorithms = DEFAULT_ALGORITHMS_C if 'c' in robots else DEFAULT_ALGORITHMS
     seeds = [args.seed + k for k in range(args.runs)]
     steps = {r: args.steps or DEFAULT_STEPS[r] for r in robots}
     settings = ROBOT_PROFILES[args.settings]

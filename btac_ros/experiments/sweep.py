@@ -336,9 +336,8 @@ def table(rows, gait_last, hits, seeds):
 
 def plot(folder, rows, robots, algorithms, params, grid, gait_last, seeds):
     """Save sweep_<robot>.png: last-1000 distance against each parameter (mean +- SE)."""
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
+    from btac_ros.experiments.plotting import pyplot
+    plt = pyplot()
     means = cell_means(rows, seeds)
     panels = [GRID_SEP.join(name for name, _ in params) or 'base'] if grid or not params \
         else list(dict.fromkeys(name for name, _ in params))

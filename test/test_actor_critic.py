@@ -10,18 +10,7 @@ from btac_ros.core.softmax_policy import FactoredSoftmaxPolicy, SoftmaxPolicy
 from btac_ros.core.tile_coding import TileCoder
 from btac_ros.core.tree_policy import BinaryTreePolicy
 from btac_ros.puddle.env import PuddleWorldEnv
-
-
-class ScriptedRng:
-    """Stands in for a Generator: returns the scripted uniforms, fails if over-drawn."""
-
-    def __init__(self, uniforms):
-        self.uniforms = list(uniforms)
-
-    def random(self, size=None):
-        if size is None:
-            return self.uniforms.pop(0)
-        return np.array([self.uniforms.pop(0) for _ in range(size)])
+from helpers import ScriptedRng
 
 
 def _btac(uniforms, m=4):

@@ -10,14 +10,6 @@ from btac_ros.robots.wheel import MeasuringWheel
 CM_PER_PULSE = MeasuringWheel().metres_per_pulse * 100
 
 
-@pytest.fixture(scope='module')
-def sims():
-    made = {r: CrawlerSim(r) for r in ROBOTS}
-    yield made
-    for sim in made.values():
-        sim.close()
-
-
 def test_contract_api(sims):
     assert ROBOTS == ('a', 'b', 'c')
     for robot, sim in sims.items():

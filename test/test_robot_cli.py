@@ -163,3 +163,7 @@ def test_flat_over_robot_c_is_refused_in_one_line(capsys, tmp_path):
     err = capsys.readouterr().err
     assert err.count('\n') == 1 and 'max_actor_mb' in err and 'robot c' in err
     assert not (tmp_path / 'distance.csv').exists()
+
+
+def test_every_algorithm_has_a_colour_in_the_figure():
+    assert set(robot_cli.COLOURS) == set(robot_cli.ALGORITHMS)

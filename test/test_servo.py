@@ -62,14 +62,6 @@ def test_default_speed_makes_jumps_over_3_positions_too_slow(robot):
     assert np.all(reach > 3.0) and np.all(reach < 4.0)
 
 
-@pytest.fixture(scope='module')
-def sims():
-    made = {r: CrawlerSim(r) for r in ROBOTS}
-    yield made
-    for sim in made.values():
-        sim.close()
-
-
 def _jump(sim, joint, start, target):
     """Start all joints at index ``start``, jump ``joint`` to ``target``, run one period."""
     index = [start] * sim.n_joints

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from btac_ros.core.softmax_policy import FactoredSoftmaxPolicy, SoftmaxPolicy
+from helpers import finite_difference_gradient
 
 
 def test_probabilities_follow_eq_10():
@@ -38,16 +39,7 @@ def test_eligibility_is_the_gradient_of_log_pi(m):
         rows, coef = p.eligibility(x, a)
         analytic = np.zeros_like(p.theta)
         analytic[rows] = np.outer(coef, x)
-        numeric = np.zeros_like(p.theta)
-        for j in range(m):
-            for i in range(3):
-                old = p.theta[j, i]
-                p.theta[j, i] = old + h
-                up = p.log_prob(x, a)
-                p.theta[j, i] = old - h
-                down = p.log_prob(x, a)
-                p.theta[j, i] = old
-                numeric[j, i] = (up - down) / (2 * h)
+        numeric = finite_difference_gradient(lambda: p.log_prob(x, a), p.theta, h)
         np.testing.assert_allclose(analytic, numeric, atol=1e-7)
 
 
@@ -145,15 +137,7 @@ def test_flat_factored_eligibility_is_the_gradient_of_log_pi():
         rows, coef = p.eligibility(x, a)
         analytic = np.zeros_like(p.theta)
         analytic[rows] = np.outer(coef, x)
-        numeric = np.zeros_like(p.theta)
-        for j, i in np.ndindex(p.theta.shape):
-            old = p.theta[j, i]
-            p.theta[j, i] = old + h
-            up = p.log_prob(x, a)
-            p.theta[j, i] = old - h
-            down = p.log_prob(x, a)
-            p.theta[j, i] = old
-            numeric[j, i] = (up - down) / (2 * h)
+        numeric = finite_difference_gradient(lambda: p.log_prob(x, a), p.theta, h)
         np.testing.assert_allclose(analytic, numeric, atol=1e-7)
 
 

@@ -6,6 +6,7 @@ import pytest
 
 from btac_ros.core.tree_policy import BinaryTreePolicy, grid_tree, ordered_tree, points_tree, \
     sigmoid, sigmoid_array, TreeStructure
+from helpers import finite_difference_gradient
 
 N_FEATURES = 4
 
@@ -120,16 +121,7 @@ def test_eligibility_is_the_gradient_of_log_pi(name):
         rows, coef = p.eligibility(x, a)
         analytic = np.zeros_like(p.theta)
         analytic[rows] = np.outer(coef, x)
-        numeric = np.zeros_like(p.theta)
-        for j in range(p.n_nodes):
-            for i in range(N_FEATURES):
-                old = p.theta[j, i]
-                p.theta[j, i] = old + h
-                up = p.log_prob(x, a)
-                p.theta[j, i] = old - h
-                down = p.log_prob(x, a)
-                p.theta[j, i] = old
-                numeric[j, i] = (up - down) / (2 * h)
+        numeric = finite_difference_gradient(lambda: p.log_prob(x, a), p.theta, h)
         np.testing.assert_allclose(analytic, numeric, atol=1e-7)
         # Only the path nodes carry eligibility.
         assert len(rows) == p.path_len[a]

@@ -5,6 +5,7 @@ Each callable is an argparse ``type=``: it returns the parsed value or raises
 ``btac <command>: error: argument --name: <reason>`` and exits with status 2.
 """
 import argparse
+import sys
 
 
 def _number(kind, text):
@@ -75,3 +76,9 @@ def comma_list(choices):
 def add_no_plot(parser, what):
     """Add ``--no-plot`` (one spelling for every sub-command): skip writing ``what``."""
     parser.add_argument('--no-plot', action='store_true', help=f'skip {what}')
+
+
+def fail(command, message):
+    """Print ``btac <command>: error: <message>`` (one line) on stderr; return exit status 2."""
+    sys.stderr.write(f'btac {command}: error: {message}\n')
+    return 2

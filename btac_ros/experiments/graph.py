@@ -24,6 +24,8 @@ import time
 
 import numpy as np
 
+from btac_ros.experiments.args import fail
+
 RUN_FILES = ('steps.csv', 'checkpoint.npz', 'summary.json', 'learning_curve.png')
 STOP_WAIT = (5.0, 3.0)  # s to wait after SIGINT, then after SIGTERM, before SIGKILL
 
@@ -55,11 +57,6 @@ def add_arguments(parser):
                              'joined by a veth pair (needs root; docs/two_hosts.md) (1)')
     parser.add_argument('--bag', action='store_true',
                         help='record the run as a rosbag2 bag (MCAP) into <out>/bag')
-
-
-def _error(msg):
-    sys.stderr.write(f'btac graph: error: {msg}\n')
-    return 2
 
 
 def seeds(seed):
@@ -292,10 +289,10 @@ def run(args):
                                    args.algorithm, args.timeout, not args.no_progress,
                                    params_file=args.params_file, net=net, bag=args.bag)
     except (RuntimeError, TimeoutError) as exc:
-        return _error(str(exc))
+        return fail('graph', str(exc))
     out = pathlib.Path(args.out)
     if code != 0 or not (out / 'summary.json').exists():
-        return _error(f'the learner exited with code {code} (see {out / "learner.log"})')
+        return fail('graph', f'the learner exited with code {code} (see {out / "learner.log"})')
     step, _, distance = read_steps(out / 'steps.csv')
     plot_curve(out / 'learning_curve.png', step, distance,
                f'robot {args.robot}, {args.algorithm}, seed {args.seed} (ROS 2 graph)')

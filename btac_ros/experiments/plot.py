@@ -9,7 +9,7 @@ the k-th distance message. Writes one PNG (default ``<BAG>.png``): distance (cm)
 step, as the paper's Fig. 14, and the histogram of the rewards.
 """
 import pathlib
-import sys
+from btac_ros.experiments.args import fail
 
 FLOAT64 = 'std_msgs/msg/Float64'
 
@@ -21,11 +21,6 @@ def add_arguments(parser):
                                                  'or the Float64 topic ending in /distance)')
     parser.add_argument('--reward-topic', help='reward topic (default: /learner/reward '
                                                'or the Float64 topic ending in /reward)')
-
-
-def _error(msg):
-    sys.stderr.write(f'btac plot: error: {msg}\n')
-    return 2
 
 
 def pick_topic(types, suffix, chosen=None):
@@ -85,15 +80,15 @@ def run(args):
     if not (bag / 'metadata.yaml').exists():
         hint = ' (a cut recording: run `btac record --recover BAG` first)' \
             if any(bag.glob('*.mcap')) else ''
-        return _error(f'{bag}: no rosbag2 bag (metadata.yaml missing){hint}')
+        return fail('plot', f'{bag}: no rosbag2 bag (metadata.yaml missing){hint}')
     try:
         step, distance_cm, reward = curve(bag, args.distance_topic, args.reward_topic)
     except ValueError as exc:
-        return _error(str(exc))
+        return fail('plot', str(exc))
     except Exception as exc:  # noqa: BLE001 - rosbags' reader errors: one line, no trace
-        return _error(f'{bag}: cannot read the bag: {exc}')
+        return fail('plot', f'{bag}: cannot read the bag: {exc}')
     if not len(step):
-        return _error(f'{bag}: no distance messages')
+        return fail('plot', f'{bag}: no distance messages')
     out = pathlib.Path(args.out) if args.out else bag.with_name(bag.name + '.png')
     draw(out, step, distance_cm, reward, str(bag))
     mean = f'{reward.mean():.2f}' if len(reward) else 'n/a'

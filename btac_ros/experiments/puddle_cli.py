@@ -22,7 +22,7 @@ import time
 import numpy as np
 from tqdm import tqdm
 
-from btac_ros.experiments.args import add_no_plot, comma_list, nonnegative_int, positive_int
+from btac_ros.experiments.args import add_no_plot, comma_list, fail, nonnegative_int, positive_int
 from btac_ros.experiments.plots import plot_curves
 from btac_ros.puddle import ALGORITHMS
 from btac_ros.puddle.dp import DEFAULT_GRID, MIN_GRID, optimal_costs
@@ -72,11 +72,6 @@ def add_arguments(parser):
                         help='grid points per side for the optimal floor '
                              f'(default: {DEFAULT_GRID})')
     add_no_plot(parser, 'the PNG figures')
-
-
-def _error(message):
-    sys.stderr.write(f'btac puddle: error: {message}\n')
-    return 2
 
 
 def write_curves(path, algorithms, actions, result):
@@ -136,7 +131,7 @@ def run(args):
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        return _error(f'cannot create --out {str(out)!r}: {exc.strerror}')
+        return fail('puddle', f'cannot create --out {str(out)!r}: {exc.strerror}')
     total = len(algorithms) * len(actions) * args.runs
     start = time.perf_counter()
     with tqdm(total=total, unit='run', file=sys.stderr, desc='btac puddle',
@@ -161,5 +156,5 @@ def run(args):
     print(text)
     (out / 'summary.txt').write_text(text + '\n')
     if not all(math.isfinite(v) for v in optimum.values()):
-        return _error('the optimal floor is not finite')
+        return fail('puddle', 'the optimal floor is not finite')
     return 0

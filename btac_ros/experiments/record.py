@@ -15,7 +15,7 @@ import subprocess
 import sys
 import time
 
-from btac_ros.experiments.args import positive_float
+from btac_ros.experiments.args import fail, positive_float
 
 READY = 'recording to'  # the recorder's log line once its default subscriptions exist
 MATCHED = 'matched'  # the recorder's log line '<MATCHED> <topic>: ...' (first publisher)
@@ -34,11 +34,6 @@ def add_arguments(parser):
                         help='stop after this many s (default: until Ctrl-C or SIGTERM)')
     parser.add_argument('--recover', metavar='BAG',
                         help='restore the bag of a killed recorder, then exit')
-
-
-def _error(msg):
-    sys.stderr.write(f'btac record: error: {msg}\n')
-    return 2
 
 
 def recorder_argv(out, topics=()):
@@ -124,14 +119,14 @@ def run(args):
         try:
             counts = bag.recover(args.recover)
         except (OSError, ValueError) as exc:
-            return _error(str(exc))
+            return fail('record', str(exc))
         print(f'recovered {sum(counts.values())} messages')
         print(describe(args.recover))
         return 0
     if not args.out:
-        return _error('--out DIR is required (or --recover BAG)')
+        return fail('record', '--out DIR is required (or --recover BAG)')
     if pathlib.Path(args.out).exists():
-        return _error(f'--out {args.out} exists already')
+        return fail('record', f'--out {args.out} exists already')
     from btac_ros.experiments.graph import stop
     proc = subprocess.Popen(recorder_argv(args.out, args.topics), stdin=subprocess.DEVNULL,
                             start_new_session=True)
@@ -147,6 +142,6 @@ def run(args):
         signal.signal(signal.SIGTERM, old)
         code = stop(proc)
     if code != 0:
-        return _error(f'the recorder exited with code {code}')
+        return fail('record', f'the recorder exited with code {code}')
     print(describe(args.out))
     return 0

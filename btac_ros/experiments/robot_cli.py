@@ -45,7 +45,7 @@ from btac_ros.core.agents import check_actor_memory, make_agent, make_coder, sta
     TREE_LAYOUTS
 from btac_ros.core.settings import PAPER_ROBOT, PAPER_TASK, ROBOT_PROFILES
 from btac_ros.experiments import executors
-from btac_ros.experiments.args import add_no_plot, comma_list, nonnegative_int, positive_int
+from btac_ros.experiments.args import add_no_plot, comma_list, fail, nonnegative_int, positive_int
 from btac_ros.robots.models import model, ROBOTS
 
 DEFAULT_LAYOUT = LearnerConfig().tree_layout  # 'btac' = config/learner.yaml's tree_layout
@@ -55,8 +55,9 @@ LEARNERS = ('btac',) + tuple(f'btac-{layout}' for layout in TREE_LAYOUTS) + ('fl
 REFERENCES = ('random',)  # optional: uniformly random actions, for comparison
 ALGORITHMS = LEARNERS + REFERENCES
 DEFAULT_ALGORITHMS = ('btac', 'flat')  # Fig. 14
-# Robot C: the flat actor over 8^8 joint actions does not fit (max_actor_mb).
-DEFAULT_ALGORITHMS_C = ('btac', 'btac-sequential', 'btac-factored', 'flat-factored', 'random')
+# Robot C: the flat actor over 8^8 joint actions does not fit (max_actor_mb); the sequential
+# tree is as slow as the alternating one and learns less (docs/robots.md), so it is left out.
+DEFAULT_ALGORITHMS_C = ('btac', 'btac-factored', 'flat-factored', 'random')
 DEFAULT_STEPS = {'a': PAPER_TASK.steps, 'b': PAPER_TASK.steps, 'c': 5000}
 SPEED_WINDOW = 200  # steps of the trailing window that defines "gait speed at step t"
 LAST = 1000  # the summary's "distance over the last 1000 steps"
@@ -321,7 +322,8 @@ def write_csv(path, results, robots, algorithms, seeds, steps, cm_per_pulse=CM_P
 
 
 COLOURS = {'btac': 'tab:blue', 'btac-alternating': 'tab:cyan', 'btac-sequential': 'tab:green',
-           'btac-factored': 'tab:purple', 'flat': 'tab:red', 'random': 'tab:grey'}
+           'btac-factored': 'tab:purple', 'flat': 'tab:red', 'flat-factored': 'tab:orange',
+           'random': 'tab:grey'}
 LABELS = {'btac': 'binary-tree AC', 'flat': 'flat AC', 'random': 'random actions'}
 
 
@@ -391,15 +393,13 @@ def run(args):
     settings = ROBOT_PROFILES[args.settings]
     message = check_learners(robots, algorithms, steps)
     if message:
-        print(f'btac robot: error: {message}', file=sys.stderr)
-        return 2
+        return fail('robot', message)
     start = time.perf_counter()
     try:
         results = run_sweep(robots, algorithms, seeds, steps, args.jobs, args.executor,
                             args.address, settings)
     except executors.ExecutorError as exc:
-        print(f'btac robot: error: {exc}', file=sys.stderr)
-        return 2
+        return fail('robot', exc)
     wall = time.perf_counter() - start
     write_csv(out / 'distance.csv', results, robots, algorithms, seeds, steps)
     if not args.no_plot:

@@ -46,7 +46,7 @@ import numpy as np
 
 from btac_ros.core.settings import ROBOT_PROFILES
 from btac_ros.experiments import executors, robot_cli
-from btac_ros.experiments.args import add_no_plot, comma_list, nonnegative_int, positive_int
+from btac_ros.experiments.args import add_no_plot, comma_list, fail, nonnegative_int, positive_int
 from btac_ros.robots.models import ROBOTS
 
 # name: (fields it sets, lowest, highest, lowest allowed, highest allowed).
@@ -380,8 +380,7 @@ def run(args):
     steps = {r: args.steps or robot_cli.DEFAULT_STEPS[r] for r in robots}
     message = robot_cli.check_learners(robots, algorithms, steps)
     if message:
-        print(f'btac sweep: error: {message}', file=sys.stderr)
-        return 2
+        return fail('sweep', message)
     cell_list = [(p, v or args.settings, c) for p, v, c in cells(args.param, args.grid)]
     tasks = [robot_cli.Task(r, 'gait', 0, steps[r]) for r in robots]
     owner = {}
@@ -399,8 +398,7 @@ def run(args):
         results = run_all(tasks, out / 'runs', args.executor, args.jobs, args.address,
                           cell_of=lambda t: owner.get(t, t))
     except executors.ExecutorError as exc:
-        print(f'btac sweep: error: {exc}', file=sys.stderr)
-        return 2
+        return fail('sweep', exc)
     wall = time.perf_counter() - start
     rows = sweep_rows(results, robots, algorithms, cell_list, seeds, steps, base)
     write_rows(out / 'sweep.csv', rows)

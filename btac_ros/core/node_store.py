@@ -54,6 +54,22 @@ PRUNE_EVERY = 16  # steps between two prunings of the live traces
 _INITIAL = 1024
 
 
+def _entries(nodes, features, values):
+    """Return a checkpoint's (node ids, feature ids, theta) as int64, int64, float64 1-D arrays.
+
+    Raises ValueError naming the keys when they are not integer ids or not of equal length.
+    """
+    nodes, features = np.asarray(nodes), np.asarray(features)
+    if not (np.issubdtype(nodes.dtype, np.integer) or nodes.size == 0) \
+            or not (np.issubdtype(features.dtype, np.integer) or features.size == 0):
+        raise ValueError('theta_nodes and theta_features must be integer arrays')
+    nodes, features = nodes.astype(np.int64), features.astype(np.int64)
+    values = np.asarray(values, dtype=np.float64)
+    if not nodes.shape == features.shape == values.shape or nodes.ndim != 1:
+        raise ValueError('theta_nodes, theta_features and theta must be 1-D of equal length')
+    return nodes, features, values
+
+
 class SparseNodeStore:
     """theta_ji and e_pi_ji for the (node, feature) entries ever on a path; see the module doc.
 
@@ -214,14 +230,7 @@ class SparseNodeStore:
 
     def load(self, nodes, features, values):
         """Replace every entry by the given ones (theta only; traces are zeroed)."""
-        nodes, features = np.asarray(nodes), np.asarray(features)
-        if not (np.issubdtype(nodes.dtype, np.integer) or nodes.size == 0) \
-                or not (np.issubdtype(features.dtype, np.integer) or features.size == 0):
-            raise ValueError('theta_nodes and theta_features must be integer arrays')
-        nodes, features = nodes.astype(np.int64), features.astype(np.int64)
-        values = np.asarray(values, dtype=np.float64)
-        if not nodes.shape == features.shape == values.shape or nodes.ndim != 1:
-            raise ValueError('theta_nodes, theta_features and theta must be 1-D of equal length')
+        nodes, features, values = _entries(nodes, features, values)
         if nodes.size and (nodes.min() < 0 or features.min() < 0
                            or features.max() >= self.n_features):
             raise ValueError(f'theta_nodes must be >= 0 and theta_features in '
@@ -351,14 +360,7 @@ class DenseNodeStore:
 
     def load(self, nodes, features, values):
         """Replace every entry by the given ones (theta only; traces are zeroed)."""
-        nodes, features = np.asarray(nodes), np.asarray(features)
-        if not (np.issubdtype(nodes.dtype, np.integer) or nodes.size == 0) \
-                or not (np.issubdtype(features.dtype, np.integer) or features.size == 0):
-            raise ValueError('theta_nodes and theta_features must be integer arrays')
-        nodes, features = nodes.astype(np.int64), features.astype(np.int64)
-        values = np.asarray(values, dtype=np.float64)
-        if not nodes.shape == features.shape == values.shape or nodes.ndim != 1:
-            raise ValueError('theta_nodes, theta_features and theta must be 1-D of equal length')
+        nodes, features, values = _entries(nodes, features, values)
         rows = nodes - self.first
         if nodes.size and (rows.min() < 0 or rows.max() >= self.n_rows or features.min() < 0
                            or features.max() >= self.n_features):

@@ -33,7 +33,7 @@ from itertools import combinations
 
 import numpy as np
 
-from btac_ros.core.tile_coding import TileCoder
+from btac_ros.core.tile_coding import dense_features, TileCoder
 from btac_ros.core.validation import check_positive_int
 
 STATE_CODINGS = ('auto', 'tiles', 'hashed', 'pairs')
@@ -158,10 +158,7 @@ class HashedTileCoder:
 
     def features(self, s):
         """Return the dense feature vector float64[n_features]."""
-        idx, val = self.active(s)
-        x = np.zeros(self.n_features)
-        x[idx] = val
-        return x
+        return dense_features(self.n_features, *self.active(s))
 
 
 class PairsTileCoder:
@@ -206,10 +203,7 @@ class PairsTileCoder:
 
     def features(self, s):
         """Return the dense feature vector float64[n_features]."""
-        idx, val = self.active(s)
-        x = np.zeros(self.n_features)
-        x[idx] = val
-        return x
+        return dense_features(self.n_features, *self.active(s))
 
 
 def resolve_coding(name, n_dims):

@@ -26,6 +26,13 @@ import numpy as np
 from btac_ros.core.validation import check_positive_int
 
 
+def dense_features(n_features, idx, val):
+    """Return the dense vector float64[n_features] of sparse features (idx, val)."""
+    x = np.zeros(n_features)
+    x[idx] = val
+    return x
+
+
 class TileCoder:
     """Features of a point in a box: one active tile per grid, values k^D / n_features."""
 
@@ -96,7 +103,4 @@ class TileCoder:
 
     def features(self, s):
         """Return the dense feature vector float64[n_features]."""
-        idx, val = self.active(s)
-        x = np.zeros(self.n_features)
-        x[idx] = val
-        return x
+        return dense_features(self.n_features, *self.active(s))

@@ -10,6 +10,7 @@ passes fast (steadily at 20x real time in 0.1 s ticks), and 200 wall-clock perio
 import json
 import pathlib
 import sys
+import time
 
 import pytest
 
@@ -58,10 +59,14 @@ def test_a_stall_logs_stale_then_the_recovery(tmp_path):
         kids.start('learner', node_argv('learner_node', mode='realtime', control_period=0.05,
                                         stale_timeout=1.0, summary_path=tmp_path / 's.json'))
         driver = kids.start('driver', [sys.executable, str(DRIVER), '--mode', 'wall',
-                                       '--period', '0.05', '--tick', '0.01', '--periods', '140',
+                                       '--period', '0.05', '--tick', '0.01', '--periods', '600',
                                        '--stall-after', '2.0', '--stall', '3.0',
                                        '--out', str(out)])
-        wait_for(lambda: driver.poll() is not None, 60, what='the driver')
+        # The driver goes on for 25 s after the stall; stop 10 periods after the learner logs
+        # the recovery, so the fresh transition has begun.
+        wait_for(lambda: 'sensors back' in kids.log('learner') or driver.poll() is not None,
+                 60, what='the recovery or the driver')
+        time.sleep(0.5)
     finally:
         kids.close()
     log = kids.log('learner')

@@ -156,6 +156,18 @@ def test_robot_c_runs_n_joint_learners(capsys, tmp_path):
     assert robot_cli.robot_shape('c') == (8,) * 8 and robot_cli.DEFAULT_STEPS['c'] == 5000
 
 
+# Robot C, seed 0, 400 steps: SHA-256 prefix of the accumulated pulses of the two layouts
+# that keep the actor in the sparse node store (16.7 million nodes), and their end.
+SPARSE_GOLDEN = {'btac': ('1bfc29cbac392b7f', 105), 'btac-sequential': ('a773af014da18b60', 18)}
+
+
+@pytest.mark.parametrize('algorithm', sorted(SPARSE_GOLDEN))
+def test_sparse_store_runs_on_robot_c_are_pinned(algorithm):
+    out = robot_cli.run_learner(robot_cli._env('c'), algorithm, 0, 400)
+    assert (hashlib.sha256(out.tobytes()).hexdigest()[:16], int(out[-1])) \
+        == SPARSE_GOLDEN[algorithm]
+
+
 def test_flat_over_robot_c_is_refused_in_one_line(capsys, tmp_path):
     argv = ['robot', '--robots', 'c', '--algorithms', 'flat', '--runs', '1', '--steps', '10',
             '--out', str(tmp_path)]

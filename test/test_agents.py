@@ -101,7 +101,7 @@ def test_estimates_by_formula_and_refusal():
     assert estimate_actor_mb('flat', 'alternating', (8,) * 8, 140) == \
         pytest.approx(8 ** 8 * 140 * 24 / 1e6)
     sparse = estimate_actor_mb('btac', 'alternating', (8,) * 8, 4096, n_active=8, steps=5000)
-    assert sparse == pytest.approx(5000 * 24 * 8 * 140 / 1e6)
+    assert sparse == pytest.approx(5000 * 24 * 8 * 50 / 1e6)
     assert estimate_actor_mb('btac', 'alternating', (8,) * 8, 4096, n_active=8) < sparse
     with pytest.raises(ValueError, match=r'^max_actor_mb: .* needs about 56371 MB'):
         check_actor_memory('flat', 'alternating', (8,) * 8, 140, 1024.0)

@@ -167,7 +167,7 @@ def _theta_at(store, node, feature):
     """Return (array, index) of theta_ji in either store."""
     if isinstance(store, DenseNodeStore):
         return store.theta, (node - store.first, feature)
-    return store.theta, store.slot_of[node * store.n_features + feature]
+    return store.theta, store.slot(node, feature)
 
 
 def _dense_rows(dense, sparse):

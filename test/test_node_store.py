@@ -25,9 +25,8 @@ def _random_steps(seed, n_nodes, n_features, steps, episode=0):
 
 def _dense_of(store, n_nodes):
     theta, e_pi = np.zeros((n_nodes, store.n_features)), np.zeros((n_nodes, store.n_features))
-    for key, slot in store.slot_of.items():
-        j, i = divmod(key, store.n_features)
-        theta[j, i] = store.theta[slot]
+    for j, i, value in zip(*(a.tolist() for a in store.entries())):
+        theta[j, i] = value
         e_pi[j, i] = store.trace(j, i)
     return theta, e_pi
 

@@ -36,8 +36,9 @@ DENSE_TREE_MAX_ENTRIES = 1 << 16
 """Trees with at most this many theta entries (nodes x features) are dense arrays..."""
 DENSE_TREE_MAX_ACTIONS = 1 << 12
 """... and at most this many actions (BinaryTreePolicy keeps path tables per action)."""
-BYTES_PER_SPARSE_ENTRY = 140
-"""Upper estimate of a sparse entry's bytes: dict slot and int objects (~110), theta, trace."""
+BYTES_PER_SPARSE_ENTRY = 50
+"""Upper estimate of a sparse entry's bytes: theta, trace and revived flag (17, up to 4/3 x
+while the arrays grow) and its hash-table place (12 bytes at 45-80 % load)."""
 _DENSE_ARRAYS = 3  # theta, e_pi and the update's scratch array, float64 each
 
 

@@ -179,29 +179,9 @@ class NdTreePolicy:
 
         Returns (action, rows, coef): rows = the visited node ids j, coef = y_j - f_j (eq. 9).
         f_j = sigmoid(theta_j . x) with theta_j . x computed as ``BinaryTreePolicy`` does
-        (gathered values, then ``dot``), so both give the same bits. With the sparse store the
-        path's slots go to the store (``hint``), which saves looking them up again in
-        ``accumulate``.
+        (gathered values, then ``dot``), so both give the same bits.
         """
-        store = self.store
-        if self.dense:
-            theta_rows, first = store.theta_rows, store.first
-
-            def z_of(j):
-                return theta_rows[j - first].take(idx).dot(val)
-        else:
-            nf = self.n_features
-            get = store.slot_of.get
-            theta = store.theta
-            idx_list = idx.tolist()
-            walk = []
-
-            def z_of(j):
-                base = j * nf
-                slots = [get(base + i, 0) for i in idx_list]
-                walk.extend(slots)
-                # A node without entries has theta_j . x = 0: f_j = sigmoid(0) = 0.5 exactly.
-                return theta[slots].dot(val) if any(slots) else 0.0
+        z_of = self.store.preference_fn(idx, val)
         rows = []
         coef = []
         # One draw for every tree: the same numbers as one rng.random(depth_d) per tree.
@@ -252,10 +232,7 @@ class NdTreePolicy:
                 key = 2 * key + 1 - y_j
                 t += 1
             action = sum(c * s for c, s in zip(lo, self.strides))
-        rows = np.array(rows, dtype=np.int64)
-        if not self.dense:
-            store.hint(rows, walk)
-        return action, rows, np.array(coef)
+        return action, np.array(rows, dtype=np.int64), np.array(coef)
 
     def sample(self, x, rng=None):
         """Return (action, rows, coef): a sampled action and its eligibility (eq. 9)."""

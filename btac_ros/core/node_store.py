@@ -12,15 +12,16 @@ e_pi_ji = (y_j - f_j) x_i if node j is on the path, 0 otherwise). So the store h
 (node j, feature i) entries that were on a path; every other theta_ji is 0. Memory grows with
 the steps taken, at most depth x n_active entries per step, not with the number of actions.
 
-Layout:
+Layout (the loops are compiled, ``sparse_kernels``):
 
-* ``slot_of``: dict, key ``j * n_features + i`` -> slot s >= 1, slots in creation order;
+* a hash table (open addressing), key ``j * n_features + i`` -> slot s >= 1, slots in
+  creation order;
 * ``theta[s]`` and ``e_pi[s]``: float64, grown by doubling; slot 0 is a constant 0.0 that
   stands for every absent entry, so ``theta[slots].dot(x)`` is theta_j . x with absent
   entries 0;
-* the live traces: the window of recent slots ``[w0, n_slots)`` (contiguous: updated as
-  slices) and ``revived``, the older slots whose trace is non-zero (a short index array).
-  Every other slot has e_pi = 0.
+* the live traces: the window of recent slots ``[w0, n_slots)`` and the revived slots, older
+  ones whose trace is non-zero (a short index array, each slot once). Every other slot has
+  e_pi = 0.
 
 Per step (``ActorCritic``), the paper's rules on the stored entries only:
 
@@ -43,8 +44,6 @@ ln(1e-12) / ln(gamma lambda) steps after its last increment (131 at 0.81). This 
 in the last bits only, but it does change it: ``prune_tol = 0`` drops only traces that are
 exactly 0 (they contribute nothing) and is exact.
 """
-import sys
-
 import numpy as np
 
 from btac_ros.core.validation import check_positive_int, check_rate
@@ -52,6 +51,8 @@ from btac_ros.core.validation import check_positive_int, check_rate
 PRUNE_TOL = 1e-12
 PRUNE_EVERY = 16  # steps between two prunings of the live traces
 _INITIAL = 1024
+MAX_LOAD = 0.8  # the hash table grows when more of its places than this are taken ...
+GROWN_LOAD = 0.6  # ... to this load; the entries' arrays grow by the same factor (4/3)
 
 
 def _entries(nodes, features, values):
@@ -78,109 +79,124 @@ class SparseNodeStore:
     """
 
     def __init__(self, n_features, prune_tol=PRUNE_TOL):
+        # numba only where a tree needs this store (Robot C's joint trees), not in every node.
+        from btac_ros.core import sparse_kernels
+        self._k = sparse_kernels
         self.n_features = check_positive_int(n_features, 'n_features')
         self.prune_tol = check_rate(prune_tol, 'prune_tol', 0.0, 1.0)
-        self.slot_of = {}
-        self.theta = np.zeros(_INITIAL)
-        self.e_pi = np.zeros(_INITIAL)
-        self.n_slots = 1                      # slot 0: the constant 0.0 of absent entries
-        self.w0 = 1                           # first slot of the live window
-        self.revived = np.zeros(0, dtype=np.int64)
+        self._clear(_INITIAL)
         self._peak = 0.0                      # largest |coef_j| * max |x_i| so far
         self._decays = 0
-        self._hint = (None, None)
+
+    def _clear(self, size):
+        """Start empty with room for ``size`` slots (slot 0 included)."""
+        self._new_table(int(size / GROWN_LOAD) + 1)
+        self.theta = np.zeros(size)
+        self.e_pi = np.zeros(size)
+        self._in_revived = np.zeros(size, dtype=bool)
+        self._revived = np.zeros(_INITIAL, dtype=np.int64)
+        self.n_revived = 0
+        self.n_slots = 1                      # slot 0: the constant 0.0 of absent entries
+        self.w0 = 1                           # first slot of the live window
+
+    def _new_table(self, size):
+        self._keys = np.full(size, self._k.EMPTY, dtype=np.int64)
+        self._table_slots = np.zeros(size, dtype=np.int32)
+
+    def _reserve(self, m):
+        """Make room for ``m`` more entries: slots, table places and revived slots.
+
+        Each grows by a third (or to what is needed): less slack than doubling, for the
+        millions of entries of a long run (Robot C's joint tree: ~860 new ones per step).
+        """
+        need = self.n_slots + m
+        if need >= 1 << 31:
+            raise MemoryError(f'the sparse node store holds at most 2^31 entries, not {need}')
+        if need > self.theta.size:
+            size = max(self.theta.size * 4 // 3, need)
+            for name in ('theta', 'e_pi', '_in_revived'):
+                old = getattr(self, name)
+                grown = np.zeros(size, dtype=old.dtype)
+                grown[:old.size] = old
+                setattr(self, name, grown)
+        if need > MAX_LOAD * self._keys.size:
+            used = self._keys != self._k.EMPTY
+            old_keys, old_slots = self._keys[used], self._table_slots[used]
+            self._new_table(int(need / GROWN_LOAD) + 1)
+            self._k.insert_all(self._keys, self._table_slots, old_keys, old_slots)
+        if self.n_revived + m > self._revived.size:
+            grown = np.zeros(max(self._revived.size * 4 // 3, self.n_revived + m),
+                             dtype=np.int64)
+            grown[:self.n_revived] = self._revived[:self.n_revived]
+            self._revived = grown
 
     # Reading theta.
-    def slots(self, node, idx_list):
-        """Return the slots of entries (node, i) for i in ``idx_list``; 0 where absent."""
-        base = node * self.n_features
-        get = self.slot_of.get
-        return [get(base + i, 0) for i in idx_list]
+    def slot(self, node, i):
+        """Return the slot of entry (node, i); 0 when it is absent."""
+        out = np.zeros(1, dtype=np.int64)
+        self._k.lookup(self._keys, self._table_slots, node * self.n_features,
+                       np.array([i], dtype=np.int64), out)
+        return int(out[0])
+
+    def preference_fn(self, idx, val):
+        """Return z(j) = theta_j . x (the argument of eq. 8) for the nodes of one walk.
+
+        Valid until the next ``accumulate`` (which may move the arrays).
+        """
+        keys, table_slots, theta, nf = self._keys, self._table_slots, self.theta, \
+            self.n_features
+        lookup = self._k.lookup
+        idx = np.asarray(idx, dtype=np.int64)
+        slots = np.empty(idx.size, dtype=np.int64)
+
+        def z_of(j):
+            # A node without entries has theta_j . x = 0: f_j = sigmoid(0) = 0.5 exactly.
+            found = lookup(keys, table_slots, j * nf, idx, slots)
+            return theta.take(slots).dot(val) if found else 0.0
+        return z_of
 
     def preference(self, node, idx_list, val):
         """Return theta_j . x (the argument of eq. 8) for node j and sparse x = (idx, val)."""
-        return float(self.theta[self.slots(node, idx_list)].dot(val))
+        return float(self.preference_fn(idx_list, val)(node))
 
     @property
     def n_entries(self):
         """Return the number of stored (node, feature) entries."""
-        return len(self.slot_of)
+        return self.n_slots - 1
 
     @property
     def n_live(self):
         """Return the number of slots the trace updates touch (window and revived)."""
-        return self.n_slots - self.w0 + self.revived.size
+        return self.n_slots - self.w0 + self.n_revived
 
     # The trace rules (sec. 3.3 steps (6) and (7)).
-    def _create(self, slots, rows, idx):
-        """Give the absent entries (slot 0) new slots at the end, in path order."""
-        nf = self.n_features
-        row_list, idx_list = rows.tolist(), idx.tolist()
-        na = len(idx_list)
-        absent = [j for j, s in enumerate(slots) if not s]
-        n = self.n_slots
-        new = range(n, n + len(absent))
-        self.slot_of.update(zip([row_list[j // na] * nf + idx_list[j % na] for j in absent],
-                                new))
-        for j, s in zip(absent, new):
-            slots[j] = s
-        n += len(absent)
-        if n > self.theta.size:
-            size = max(2 * self.theta.size, n)
-            for name in ('theta', 'e_pi'):
-                old = getattr(self, name)
-                grown = np.zeros(size)
-                grown[:old.size] = old
-                setattr(self, name, grown)
-        self.n_slots = n
-
-    def hint(self, rows, slots):
-        """Remember the slots (row-major over rows x idx) a walk looked up for ``rows``."""
-        self._hint = (rows, slots)
-
     def accumulate(self, rows, coef, idx, val):
         """Sec. 3.3 step (6) with eq. (9): e_pi_ji <- coef_j x_i + e_pi_ji, creating entries.
 
         ``rows`` are the path's node ids, coef_j = y_j - f_j; (idx, val) is x(t). The rows
-        are distinct and idx strictly increasing, so every entry is touched once.
+        are distinct and idx strictly increasing, so every entry is touched once. Absent
+        entries get new slots at the end, row-major over (rows, idx).
         """
-        nf = self.n_features
-        hinted, slots = self._hint
-        self._hint = (None, None)
-        if hinted is not rows:
-            idx_list = idx.tolist()
-            get = self.slot_of.get
-            slots = [get(r * nf + i, 0) for r in rows.tolist() for i in idx_list]
-        if 0 in slots:
-            # A hint is only taken between a walk and its accumulate, when no entry is
-            # created (``load`` drops it): its 0 slots are absent entries.
-            self._create(slots, rows, idx)
-        s = np.array(slots, dtype=np.int64)
-        old = s[s < self.w0]
-        if old.size:
-            old = old[self.e_pi[old] == 0.0]     # not live yet: they join the revived
-            if old.size:
-                self.revived = np.concatenate((self.revived, old))
-        self.e_pi[s] += (coef[:, None] * val[None, :]).ravel()
+        rows = np.asarray(rows, dtype=np.int64)
+        idx = np.asarray(idx, dtype=np.int64)
+        coef = np.asarray(coef, dtype=np.float64)
+        val = np.asarray(val, dtype=np.float64)
+        self._reserve(rows.size * idx.size)
+        self.n_slots, self.n_revived = self._k.accumulate(
+            self._keys, self._table_slots, self.n_features, rows, coef, idx, val, self.e_pi,
+            self.n_slots, self.w0, self._revived, self.n_revived, self._in_revived)
         if self.prune_tol > 0.0 and coef.size:
             self._peak = max(self._peak, float(np.abs(coef).max() * np.abs(val).max()))
 
     def apply(self, alpha, delta):
         """Fig. 3 step (4) / sec. 3.3 step (6): theta <- theta + alpha * delta * e_pi (live)."""
-        w0, n = self.w0, self.n_slots
-        step = alpha * delta
-        self.theta[w0:n] += self.e_pi[w0:n] * step
-        if self.revived.size:
-            r = self.revived
-            self.theta[r] += self.e_pi.take(r) * step
+        self._k.apply(self.theta, self.e_pi, self.w0, self.n_slots, self._revived,
+                      self.n_revived, alpha * delta)
 
     def decay(self, gamma, lam):
         """Sec. 3.3 step (7): e_pi <- gamma * lambda * e_pi; every PRUNE_EVERY calls, prune."""
-        c = gamma * lam
-        self.e_pi[self.w0:self.n_slots] *= c
-        if self.revived.size:
-            r = self.revived
-            self.e_pi[r] = self.e_pi.take(r) * c
+        self._k.decay(self.e_pi, self.w0, self.n_slots, self._revived, self.n_revived,
+                      gamma * lam)
         self._decays += 1
         if self._decays % PRUNE_EVERY == 0:
             self.prune()
@@ -189,11 +205,11 @@ class SparseNodeStore:
         """Zero the traces at or below the threshold; cut the window (departure, module doc)."""
         threshold = self.prune_tol * self._peak
         e = self.e_pi
-        # ``revived`` may list a slot twice (its trace was exactly 0 once); the fancy-indexed
-        # updates then still apply once, and the copies go when the trace dies.
-        r = self.revived
+        r = self._revived[:self.n_revived]
         dead = np.abs(e[r]) <= threshold
-        e[r[dead]] = 0.0
+        gone = r[dead]
+        e[gone] = 0.0
+        self._in_revived[gone] = False
         r = r[~dead]
         w0, n = self.w0, self.n_slots
         cut = w0 + (n - w0) // 2
@@ -203,30 +219,35 @@ class SparseNodeStore:
             keep = e[live]
             front[:] = 0.0
             e[live] = keep
+            self._in_revived[live] = True
             r = np.concatenate((r, live))
             self.w0 = cut
-        self.revived = r
+        if r.size > self._revived.size:
+            self._revived = np.zeros(2 * r.size, dtype=np.int64)
+        self._revived[:r.size] = r
+        self.n_revived = r.size
 
     def reset_trace(self):
         """Zero every trace (start of an episode)."""
         self.e_pi[self.w0:self.n_slots] = 0.0
-        self.e_pi[self.revived] = 0.0
-        self.revived = np.zeros(0, dtype=np.int64)
+        r = self._revived[:self.n_revived]
+        self.e_pi[r] = 0.0
+        self._in_revived[r] = False
+        self.n_revived = 0
         self.w0 = self.n_slots
 
     # Inspection and state.
     def trace(self, node, i):
         """Return e_pi_ji (0 for an absent entry)."""
-        return float(self.e_pi[self.slot_of.get(node * self.n_features + i, 0)])
+        return float(self.e_pi[self.slot(node, i)])
 
     def entries(self):
         """Return (nodes int64, features int64, theta float64) of the stored entries, by key."""
-        keys = sorted(self.slot_of)
-        nf = self.n_features
-        slots = np.array([self.slot_of[k] for k in keys], dtype=np.int64)
-        nodes = np.array([k // nf for k in keys], dtype=np.int64)
-        features = np.array([k % nf for k in keys], dtype=np.int64)
-        return nodes, features, self.theta[slots].copy()
+        used = self._keys != self._k.EMPTY
+        keys, slots = self._keys[used], self._table_slots[used]
+        order = np.argsort(keys)
+        keys, slots = keys[order], slots[order]
+        return keys // self.n_features, keys % self.n_features, self.theta[slots]
 
     def load(self, nodes, features, values):
         """Replace every entry by the given ones (theta only; traces are zeroed)."""
@@ -237,25 +258,19 @@ class SparseNodeStore:
                              f'[0, {self.n_features})')
         if not np.all(np.isfinite(values)):
             raise ValueError('theta has non-finite values')
-        keys = [j * self.n_features + i for j, i in zip(nodes.tolist(), features.tolist())]
-        if len(set(keys)) != len(keys):
+        keys = nodes * self.n_features + features
+        if np.unique(keys).size != keys.size:
             raise ValueError('theta_nodes/theta_features list an entry twice')
-        self.slot_of = {k: s for s, k in enumerate(keys, start=1)}
-        self.n_slots = self.w0 = len(keys) + 1
-        size = max(_INITIAL, self.n_slots)
-        self.theta = np.zeros(size)
+        self._clear(max(_INITIAL, keys.size + 1))
+        self._k.insert_all(self._keys, self._table_slots, keys,
+                           np.arange(1, keys.size + 1, dtype=np.int32))
+        self.n_slots = self.w0 = keys.size + 1
         self.theta[1:self.n_slots] = values
-        self.e_pi = np.zeros(size)
-        self.revived = np.zeros(0, dtype=np.int64)
-        self._hint = (None, None)
 
     def nbytes(self):
-        """Return the bytes held: the arrays, the dict and its int keys and values."""
-        arrays = self.theta.nbytes + self.e_pi.nbytes + self.revived.nbytes
-        table = sys.getsizeof(self.slot_of)
-        objects = sum(map(sys.getsizeof, self.slot_of)) \
-            + sum(map(sys.getsizeof, self.slot_of.values()))
-        return arrays + table + objects
+        """Return the bytes held: the arrays of the entries, the table and the traces."""
+        return sum(a.nbytes for a in (self.theta, self.e_pi, self._in_revived, self._revived,
+                                      self._keys, self._table_slots))
 
 
 class DenseNodeStore:
@@ -293,6 +308,14 @@ class DenseNodeStore:
         return row
 
     # Reading theta.
+    def preference_fn(self, idx, val):
+        """Return z(j) = theta_j . x (the argument of eq. 8) for the nodes of one walk."""
+        theta_rows, first = self.theta_rows, self.first
+
+        def z_of(j):
+            return theta_rows[j - first].take(idx).dot(val)
+        return z_of
+
     def preference(self, node, idx_list, val):
         """Return theta_j . x (the argument of eq. 8) for node j and sparse x = (idx, val)."""
         return float(self.theta_rows[self._row(node)].take(idx_list).dot(val))

@@ -42,8 +42,7 @@ def test_exact_store_equals_dense_arrays_bit_for_bit(episode):
         apply_update(theta, ad, 1.0, e_pi)
         decay_trace(e_pi, c, 1.0)
         store.accumulate(rows, coef, idx, val)
-        store.apply(ad, 1.0)
-        store.decay(c, 1.0)
+        store.update(ad, 1.0, c, 1.0)
         if reset:
             e_pi.fill(0.0)
             store.reset_trace()
@@ -65,8 +64,7 @@ def test_pruned_store_stays_close_and_bounded():
         apply_update(theta, ad, 1.0, e_pi)
         decay_trace(e_pi, c, 1.0)
         store.accumulate(rows, coef, idx, val)
-        store.apply(ad, 1.0)
-        store.decay(c, 1.0)
+        store.update(ad, 1.0, c, 1.0)
     got_theta, got_e = _dense_of(store, n_nodes)
     np.testing.assert_allclose(got_theta, theta, rtol=0, atol=1e-9)
     assert np.abs(theta).max() > 0.1
@@ -79,7 +77,7 @@ def test_entries_round_trip_and_bad_loads():
     store = SparseNodeStore(5)
     store.accumulate(np.array([7, 2]), np.array([0.5, -0.5]), np.array([1, 4]),
                      np.array([1.0, 2.0]))
-    store.apply(0.1, 2.0)
+    store.update(0.1, 2.0, 0.0, 1.0)
     nodes, features, theta = store.entries()
     assert list(zip(nodes.tolist(), features.tolist())) == [(2, 1), (2, 4), (7, 1), (7, 4)]
     np.testing.assert_allclose(theta, [-0.1, -0.2, 0.1, 0.2])
@@ -101,8 +99,7 @@ def test_nbytes_is_an_honest_count():
         store = SparseNodeStore(50)
         for rows, coef, idx, val, ad, _ in _random_steps(2, 10 ** 6, 50, 2000):
             store.accumulate(rows, coef, idx, val)
-            store.apply(ad, 1.0)
-            store.decay(0.81, 1.0)
+            store.update(ad, 1.0, 0.81, 1.0)
         traced = tracemalloc.get_traced_memory()[0]
     finally:
         tracemalloc.stop()
@@ -183,8 +180,7 @@ def test_dense_store_rules_match_the_dense_arrays():
         apply_update(theta, ad, 1.0, e_pi)
         decay_trace(e_pi, 0.81, 1.0)
         store.accumulate(rows + 3, coef, idx, val)
-        store.apply(ad, 1.0)
-        store.decay(0.81, 1.0)
+        store.update(ad, 1.0, 0.81, 1.0)
         if reset:
             e_pi.fill(0.0)
             store.reset_trace()
@@ -199,7 +195,7 @@ def test_dense_store_entries_round_trip_and_bad_loads():
     store = DenseNodeStore(5, 10, first=2)
     store.accumulate(np.array([7, 2]), np.array([0.5, -0.5]), np.array([1, 4]),
                      np.array([1.0, 2.0]))
-    store.apply(0.1, 2.0)
+    store.update(0.1, 2.0, 0.0, 1.0)
     nodes, features, theta = store.entries()
     assert list(zip(nodes.tolist(), features.tolist())) == [(2, 1), (2, 4), (7, 1), (7, 4)]
     np.testing.assert_allclose(theta, [-0.1, -0.2, 0.1, 0.2])

@@ -134,8 +134,7 @@ class ActorCritic:
                 decay_trace(self.e_pi, self.gamma, self.lambda_pi)
             else:
                 self.store.accumulate(rows, coef, idx, val)
-                self.store.apply(self.alpha_pi, delta)
-                self.store.decay(self.gamma, self.lambda_pi)
+                self.store.update(self.alpha_pi, delta, self.gamma, self.lambda_pi)
         if terminated or truncated:
             self._x = None
             self._elig = None

@@ -26,8 +26,8 @@ Layout (the loops are compiled, ``sparse_kernels``):
 Per step (``ActorCritic``), the paper's rules on the stored entries only:
 
 (6) ``accumulate``: e_pi_ji <- (y_j - f_j) x_i + e_pi_ji on the path entries;
-    ``apply``: theta <- theta + alpha_pi delta e_pi on the live traces;
-(7) ``decay``: e_pi <- gamma lambda_pi e_pi on the live traces.
+    ``update``: theta <- theta + alpha_pi delta e_pi on the live traces, then
+(7) e_pi <- gamma lambda_pi e_pi on them (the same pass).
 
 The arithmetic of each entry is that of the dense arrays (``accumulate_actor_trace``,
 ``apply_update``, ``decay_trace``) in the same order, so with ``prune_tol = 0`` the store equals
@@ -188,15 +188,13 @@ class SparseNodeStore:
         if self.prune_tol > 0.0 and coef.size:
             self._peak = max(self._peak, float(np.abs(coef).max() * np.abs(val).max()))
 
-    def apply(self, alpha, delta):
-        """Fig. 3 step (4) / sec. 3.3 step (6): theta <- theta + alpha * delta * e_pi (live)."""
-        self._k.apply(self.theta, self.e_pi, self.w0, self.n_slots, self._revived,
-                      self.n_revived, alpha * delta)
+    def update(self, alpha, delta, gamma, lam):
+        """Sec. 3.3 steps (6) and (7) on the live traces (one pass); every PRUNE_EVERY, prune.
 
-    def decay(self, gamma, lam):
-        """Sec. 3.3 step (7): e_pi <- gamma * lambda * e_pi; every PRUNE_EVERY calls, prune."""
-        self._k.decay(self.e_pi, self.w0, self.n_slots, self._revived, self.n_revived,
-                      gamma * lam)
+        (6) theta <- theta + alpha * delta * e_pi; (7) e_pi <- gamma * lambda * e_pi.
+        """
+        self._k.update(self.theta, self.e_pi, self.w0, self.n_slots, self._revived,
+                       self.n_revived, alpha * delta, gamma * lam)
         self._decays += 1
         if self._decays % PRUNE_EVERY == 0:
             self.prune()
@@ -280,8 +278,8 @@ class DenseNodeStore:
     whose ids are k * N + d), for ids ``first`` .. ``first + n_rows - 1``. The interface and
     arithmetic are those of ``SparseNodeStore(prune_tol=0)`` (exact, no pruning), so both give
     the same bits: ``accumulate`` adds coef_j x_i to the path entries by fancy indexing (eq. 9,
-    step (6)); ``apply`` and ``decay`` (steps (6), (7)) are dense array operations on the rows
-    whose traces may be non-zero (the range of rows accumulated since the last
+    step (6)); ``update`` (steps (6), (7)) is dense array operations on the rows whose
+    traces may be non-zero (the range of rows accumulated since the last
     ``reset_trace``), as the dense ``BinaryTreePolicy`` learner does on its whole e_pi. The
     entries ever on a path are marked (``touched``): ``entries`` lists them as the sparse store
     lists its stored entries, so the two give the same state dicts.
@@ -348,18 +346,17 @@ class DenseNodeStore:
         self.touched[at] = True
         self._lo, self._hi = min(self._lo, lo), max(self._hi, hi)
 
-    def apply(self, alpha, delta):
-        """Fig. 3 step (4) / sec. 3.3 step (6): theta <- theta + alpha * delta * e_pi (live)."""
+    def update(self, alpha, delta, gamma, lam):
+        """Sec. 3.3 steps (6) and (7) on the live rows.
+
+        (6) theta <- theta + alpha * delta * e_pi; (7) e_pi <- gamma * lambda * e_pi.
+        """
         lo, hi = self._lo, self._hi
         if lo < hi:
             scratch = self._scratch[lo:hi]
             np.multiply(self.e_pi[lo:hi], alpha * delta, out=scratch)
             self.theta[lo:hi] += scratch
-
-    def decay(self, gamma, lam):
-        """Sec. 3.3 step (7): e_pi <- gamma * lambda * e_pi on the live rows."""
-        if self._lo < self._hi:
-            self.e_pi[self._lo:self._hi] *= gamma * lam
+            self.e_pi[lo:hi] *= gamma * lam
 
     def reset_trace(self):
         """Zero every trace (start of an episode)."""

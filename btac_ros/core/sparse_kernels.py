@@ -84,20 +84,18 @@ def accumulate(keys, slots, n_features, rows, coef, idx, val, e_pi, n_slots, w0,
 
 
 @njit(**_OPTS)
-def apply(theta, e_pi, w0, n_slots, revived, n_revived, step):
-    """Fig. 3 step (4) / sec. 3.3 step (6): theta <- theta + step * e_pi on the live traces."""
+def update(theta, e_pi, w0, n_slots, revived, n_revived, step, c):
+    """Sec. 3.3 steps (6) then (7) on the live traces, in one pass over them.
+
+    (6) theta <- theta + step * e_pi (step = alpha_pi delta, Fig. 3 step (4));
+    (7) e_pi <- c * e_pi (c = gamma lambda_pi).
+    """
     for s in range(w0, n_slots):
-        theta[s] += e_pi[s] * step
+        e = e_pi[s]
+        theta[s] += e * step
+        e_pi[s] = e * c
     for k in range(n_revived):
         s = revived[k]
-        theta[s] += e_pi[s] * step
-
-
-@njit(**_OPTS)
-def decay(e_pi, w0, n_slots, revived, n_revived, c):
-    """Sec. 3.3 step (7): e_pi <- c * e_pi (c = gamma * lambda) on the live traces."""
-    for s in range(w0, n_slots):
-        e_pi[s] *= c
-    for k in range(n_revived):
-        s = revived[k]
-        e_pi[s] *= c
+        e = e_pi[s]
+        theta[s] += e * step
+        e_pi[s] = e * c

@@ -1,11 +1,12 @@
 """Cost of recording: lockstep graph throughput with and without ``--bag``, bag bytes per step.
 
-Runs ``btac graph`` ``--pairs`` times without and with the recorder, alternating (so both
-see the same machine load), and prints the median steps/s of each (the learner's steps
-per second between its first and last step), their ratio, and the bag's size per step.
-Target: recording costs at most 10 % of the throughput.
+Runs ``btac graph`` ``--pairs`` times without and with the recorder, the order swapped
+every other pair (plain, bag, bag, plain, ...: both see the same machine load and the same
+drift), and prints the median steps/s of each (the learner's steps per second between its
+first and last step), their ratio, and the bag's size per step. Target: recording costs
+at most 10 % of the throughput.
 
-    .venv/bin/python benchmarks/bench_record.py --steps 3000 --pairs 3
+    .venv/bin/python benchmarks/bench_record.py --steps 3000 --pairs 8
 """
 import argparse
 import json
@@ -49,19 +50,18 @@ def fmt(x):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--steps', type=int, default=3000)
-    parser.add_argument('--pairs', type=int, default=3)
+    parser.add_argument('--pairs', type=int, default=8)
     parser.add_argument('--seed', type=int, default=0)
     args = parser.parse_args(argv)
     root = pathlib.Path(tempfile.mkdtemp(prefix='bench_record_'))
     load_before = os.getloadavg()
     plain, recorded, sizes, cpu_plain, cpu_bag = [], [], [], [], []
     for i in range(args.pairs):
-        info, cpu = one(root / f'plain{i}', args.steps, args.seed, False)
-        plain.append(info['steps_per_s'])
-        cpu_plain.append(cpu)
-        info, cpu = one(root / f'bag{i}', args.steps, args.seed, True)
-        recorded.append(info['steps_per_s'])
-        cpu_bag.append(cpu)
+        for bag in (False, True) if i % 2 == 0 else (True, False):
+            info, cpu = one(root / f'{"bag" if bag else "plain"}{i}', args.steps, args.seed,
+                            bag)
+            (recorded if bag else plain).append(info['steps_per_s'])
+            (cpu_bag if bag else cpu_plain).append(cpu)
         sizes.append(mcap_bytes(root / f'bag{i}' / 'bag') / info['steps'])
         print(f'  pair {i + 1}: without bag {plain[-1]:.0f} steps/s, with bag '
               f'{recorded[-1]:.0f} steps/s, bag {sizes[-1]:.0f} bytes/step', flush=True)

@@ -155,7 +155,8 @@ def test_recording_never_blocks_a_full_queue_drops_and_counts():
 
 
 @pytest.mark.parametrize('field,value', [('out', ''), ('queue_size', 0), ('chunk_bytes', 10),
-                                         ('flush_interval', 0.0), ('topics', ('',))])
+                                         ('flush_interval', 0.0), ('topics', ('',)),
+                                         ('nice', -1), ('nice', 20)])
 def test_bad_recorder_config_names_the_field(tmp_path, field, value):
     values_ = {'out': str(tmp_path / 'new'), field: value}
     with pytest.raises(ConfigError, match=f"'{field}'"):

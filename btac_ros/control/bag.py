@@ -27,12 +27,13 @@ from btac_ros.core.settings import check, is_finite_number, setting
 # Topics recorded by default: the robot contract (relative names, resolved in the root
 # namespace), the simulator's /clock, /diagnostics and the learner's per-step values.
 # Per topic: type and whether the recorder subscribes reliably. Sensor topics are
-# subscribed best effort, so a driver publishing with sensor-data QoS is recorded too.
+# subscribed best effort, so a driver publishing with sensor-data QoS is recorded too, and
+# so is /clock (a stream like them): no acknowledgements for the robot's side to serve.
 DEFAULT_TOPICS = {
     '/joint_states': ('sensor_msgs/msg/JointState', False),
     '/wheel_encoder': ('std_msgs/msg/Int32', False),
     '/forward_position_controller/commands': ('std_msgs/msg/Float64MultiArray', True),
-    '/clock': ('rosgraph_msgs/msg/Clock', True),
+    '/clock': ('rosgraph_msgs/msg/Clock', False),
     '/diagnostics': ('diagnostic_msgs/msg/DiagnosticArray', True),
     '/learner/reward': ('std_msgs/msg/Float64', True),
     '/learner/distance': ('std_msgs/msg/Float64', True),
@@ -59,6 +60,9 @@ class RecorderConfig:
                                                     'a kill -9 loses)')
     discovery_period: float = setting(0.5, 'wall-clock s between looks at the ROS graph for '
                                            'the types of topics not recorded by default')
+    nice: int = setting(10, 'niceness added to the recorder process (0-19): where the CPU is '
+                            'short it yields to the learner and the driver, and catches up '
+                            'from its queue')
 
     def __post_init__(self):
         check(isinstance(self.out, str) and self.out, 'out', 'must name the bag folder')
@@ -67,10 +71,13 @@ class RecorderConfig:
         check(all(isinstance(t, str) and t.strip('/') for t in topics), 'topics',
               f'must be topic names, got {list(topics)!r}')
         object.__setattr__(self, 'topics', topics)
-        for name, low in (('queue_size', 1), ('chunk_bytes', 1024)):
+        for name, low, high in (('queue_size', 1, None), ('chunk_bytes', 1024, None),
+                                ('nice', 0, 19)):
             value = getattr(self, name)
-            check(isinstance(value, int) and not isinstance(value, bool) and value >= low,
-                  name, f'must be an integer >= {low}, got {value!r}')
+            check(isinstance(value, int) and not isinstance(value, bool) and value >= low
+                  and (high is None or value <= high), name,
+                  f'must be an integer >= {low}' + (f' and <= {high}' if high else '')
+                  + f', got {value!r}')
         for name in ('flush_interval', 'discovery_period'):
             value = getattr(self, name)
             check(is_finite_number(value) and value > 0, name,

@@ -55,6 +55,8 @@ class RecorderNode:
         self.node = node
         self.cfg = cfg
         self.log = node.get_logger()
+        if cfg.nice:
+            os.nice(cfg.nice)
         self.done = False
         self.on_done = None
         self.recording = Recording(BagWriter(cfg.out, cfg.chunk_bytes, cfg.flush_interval),

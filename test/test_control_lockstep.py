@@ -87,3 +87,19 @@ def test_pairer_duplicates_and_time_backwards():
     p.on_encoder(0)
     assert p.pop() == (0, 'y', 0, True)
     assert (p.duplicates, p.backwards) == (2, 1)
+
+
+def test_a_count_in_the_joint_state_survives_reordered_encoder_messages():
+    """The order seen between two hosts: obs k's joint state, then a late encoder copy of k-1."""
+    for carried in (True, False):
+        p = ObservationPairer()
+        p.on_joint_state(0, 'a0', -111 if carried else None)
+        p.on_encoder(-111)
+        assert p.pop() == (0, 'a0', -111, False)
+        p.on_joint_state(200, 'a1', -151 if carried else None)
+        p.on_encoder(-111)  # a re-publication of observation 0, handed over late
+        got = p.pop()
+        p.on_encoder(-151)
+        # Carried in the stamped message, the count is observation 1's; paired with the
+        # next Int32 message (a peer without WHEEL_JOINT), it is the late copy's.
+        assert got == (200, 'a1', -151 if carried else -111, False)

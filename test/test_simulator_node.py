@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from btac_ros.robots.config import SimulatorConfig
-from btac_ros.control.lockstep import make_tag
+from btac_ros.control.lockstep import make_tag, WHEEL_JOINT
 from ros_helpers import fresh_domain, InProcess, wait_for
 
 pytestmark = pytest.mark.timeout(60)
@@ -68,7 +68,9 @@ def test_lockstep_commands_advance_exactly_once(graph):
     g = graph
     g.sim._publish()  # the initial observation (in case it went before the probe matched)
     js = wait_stamp(g, 0)
-    assert list(js.name) == ['joint1', 'joint2']
+    # Lockstep: the encoder count of the same instant rides in the stamped joint state.
+    assert list(js.name) == ['joint1', 'joint2', WHEEL_JOINT]
+    assert js.position[-1] == g.sim.sim.encoder_count() == g.enc[-1].data
     g.command([0.5, -0.5], stamp=0)
     wait_stamp(g, 200_000_000)
     assert g.clock[-1].clock.nanosec == 200_000_000
@@ -76,7 +78,7 @@ def test_lockstep_commands_advance_exactly_once(graph):
     g.command([0.5, -0.5], stamp=0)
     js = wait_stamp(g, 200_000_000, copies=2)
     assert stamp(js) == 200_000_000 and g.sim.counters['ignored_commands'] == 1
-    assert g.sim.steps == 1
+    assert g.sim.steps == 1 and js.position[-1] == g.sim.sim.encoder_count()
     # An untagged command (another publisher) advances.
     g.command([0.0, 0.0])
     js = wait_stamp(g, 400_000_000)
@@ -138,7 +140,8 @@ def test_eight_joint_robot_follows_n():
         pub.publish(Float64MultiArray(data=[(lo + hi) / 2 for lo, hi in zip(low, high)]))
         wait_for(lambda: sim.steps == 1 and js, 10, g.spin, 'one step')
         wait_for(lambda: stamp(js[-1]) == 200_000_000, 10, g.spin, 'the stamp of step 1')
-        assert list(js[-1].name) == list(sim.sim.joint_names) and len(js[-1].position) == 8
+        assert list(js[-1].name) == [*sim.sim.joint_names, WHEEL_JOINT]
+        assert len(js[-1].position) == 9
     finally:
         g.close()
         if sim is not None:

@@ -12,21 +12,26 @@ the wheel encoder count (and /clock). Each command answers one observation.
   tag (a re-sent or duplicated command) is ignored and the latest observation is published
   again. So the simulator can never advance twice for one command. Untagged commands
   (another publisher) always advance.
-* Pairing (:class:`ObservationPairer`, learner side). After sending command k the learner
-  waits for a joint state with a newer stamp and then an encoder message received after
-  that joint state; then it steps. The simulator publishes both from one thread in that
-  order, so a late copy of an older encoder message (a re-publication) can never be taken
-  for the new one; if the middleware ever delivered them the other way round, the step
-  waits for the re-send below and loses only time. A joint state with the stamp already answered is
-  a duplicate (or the simulator's re-publication: the command was lost, so the learner sends
-  it again at once). An older stamp means the simulator was reset or restarted: that
-  observation starts a fresh transition (no TD update across it).
+* Pairing (:class:`ObservationPairer`, learner side). The simulator's joint state carries
+  the encoder count of the same instant as one more joint, ``WHEEL_JOINT`` (position = the
+  count, a whole number; the driver contract ignores extra joints), so a stamped message
+  holds the whole observation. After sending command k the learner waits for a joint state
+  with a newer stamp and steps on it. Pairing the Int32 ``wheel_encoder`` message instead
+  is not safe: messages of two topics can be handed to the learner in another order than
+  they were published (seen with lost frames between two hosts, when a re-publication of
+  observation k-1 and observation k arrive together), and a late encoder message of k-1
+  would be taken for k's. A joint state without ``WHEEL_JOINT`` (another lockstep
+  peer) is paired with the next encoder message received after it. A joint state with the
+  stamp already answered is a duplicate (or the simulator's re-publication: the command
+  was lost). An older stamp means the simulator was reset or restarted: that observation
+  starts a fresh transition (no TD update across it).
 * Lost messages. If nothing arrives within ``resend_timeout`` the learner re-sends the
   last command (same tag); the gate makes that safe. While idle the simulator re-publishes
   its latest observation every ``idle_republish`` s, so a late learner can start.
 """
 
 TAG_PREFIX = 'lockstep:'
+WHEEL_JOINT = 'wheel_encoder'  # the lockstep joint state's encoder count (module doc)
 
 
 def make_tag(stamp_ns):
@@ -85,8 +90,12 @@ class ObservationPairer:
         self.duplicates = 0
         self.backwards = 0
 
-    def on_joint_state(self, stamp, angles):
-        """Record a joint state stamped ``stamp`` (ns); return NEW, DUPLICATE or BACKWARDS."""
+    def on_joint_state(self, stamp, angles, count=None):
+        """Record a joint state stamped ``stamp`` (ns); return NEW, DUPLICATE or BACKWARDS.
+
+        ``count``: the encoder count the message carries (``WHEEL_JOINT``), which completes
+        the pair; None: the next encoder message does.
+        """
         if self.answered_ns is not None and stamp == self.answered_ns:
             self.duplicates += 1
             return self.DUPLICATE
@@ -97,7 +106,7 @@ class ObservationPairer:
         if self.answered_ns is not None and stamp < self.answered_ns:
             self.backwards += 1
             kind = self.BACKWARDS
-        self._joint = (stamp, angles, kind)
+        self._joint = (stamp, angles, kind, count)
         self._encoder_fresh = False
         return kind
 
@@ -108,10 +117,14 @@ class ObservationPairer:
 
     def pop(self):
         """Return (stamp, angles, count, restarted) once a pair is complete, else None."""
-        if self._joint is None or not self._encoder_fresh:
+        if self._joint is None:
             return None
-        stamp, angles, kind = self._joint
+        stamp, angles, kind, count = self._joint
+        if count is None:
+            if not self._encoder_fresh:
+                return None
+            count = self._count
         self._joint = None
         self._encoder_fresh = False
         self.answered_ns = stamp
-        return stamp, angles, self._count, kind == self.BACKWARDS
+        return stamp, angles, count, kind == self.BACKWARDS

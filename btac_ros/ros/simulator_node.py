@@ -19,7 +19,7 @@ import time
 from btac_ros.control import inputs
 from btac_ros.robots.config import SIMULATOR_PARAMS, SimulatorConfig
 from btac_ros.control.encoder import wrap_count
-from btac_ros.control.lockstep import CommandGate, parse_tag
+from btac_ros.control.lockstep import CommandGate, parse_tag, WHEEL_JOINT
 
 NAME = 'simulator'
 THROTTLE = 5.0
@@ -58,6 +58,8 @@ class SimulatorNode:
         self.steps = 0
         self._js = JointState()
         self._js.name = list(self.sim.joint_names)
+        if cfg.mode == 'lockstep':
+            self._js.name.append(WHEEL_JOINT)  # the encoder count, in the stamped message
         self._enc = Int32()
         self._clock = ClockMsg()
         self.pub_js = node.create_publisher(JointState, 'joint_states', RELIABLE_QOS)
@@ -78,7 +80,8 @@ class SimulatorNode:
             self._wall0 = time.monotonic()
             self._substeps_done = 0
             node.create_timer(1.0 / cfg.publish_rate, self._on_realtime, clock=steady)
-        self.log.info(f'robot {cfg.robot} ({len(self._js.name)} joints {self._js.name}), '
+        self.log.info(f'robot {cfg.robot} ({len(self.sim.joint_names)} joints '
+                      f'{list(self.sim.joint_names)}), '
                       f'{cfg.mode}, control period {cfg.control_period} s')
 
     # -- publishing ----------------------------------------------------------------------
@@ -94,8 +97,11 @@ class SimulatorNode:
         else:
             ns = None
             self._js.header.stamp = self.node.get_clock().now().to_msg()
-        self._js.position = array.array('d', self.sim.joint_positions().tolist())
         self._enc.data = wrap_count(self.sim.encoder_count(), self.cfg.encoder_bits)
+        positions = self.sim.joint_positions().tolist()
+        if self.cfg.mode == 'lockstep':
+            positions.append(float(self._enc.data))
+        self._js.position = array.array('d', positions)
         self.pub_js.publish(self._js)
         self.pub_enc.publish(self._enc)
         if self.cfg.mode == 'lockstep':
@@ -161,8 +167,8 @@ class SimulatorNode:
         level = 'WARN' if self.counters.take_new() else 'OK'
         message = 'bad commands in the last period (see counters)' if level == 'WARN' \
             else 'running'
-        values = {'robot': self.cfg.robot, 'joints': len(self._js.name), 'mode': self.cfg.mode,
-                  'steps': self.steps,
+        values = {'robot': self.cfg.robot, 'joints': len(self.sim.joint_names),
+                  'mode': self.cfg.mode, 'steps': self.steps,
                   'sim_time': f'{self.sim.sim_time:.3f}', **self.counters}
         self.pub_diag.publish(diagnostic_array(
             self.node.get_clock().now().to_msg(),

@@ -11,8 +11,9 @@ is the previous action (the commanded target of sec. 5) and whose reward is rand
 
 * N = 2, P = 8, Fig. 6 tile coding (140 features): the dense BTAC tree (alternating) and the
   flat softmax, through ``step`` (input checked) and ``step_trusted``;
-* N = 8, P = 8 (16.7 million joint actions), the hashed coder: BTAC with the sparse node store
-  in each layout, and flat-factored, through ``step_trusted``.
+* N = 8, P = 8 (16.7 million joint actions), the hashed coder (``--coding pairs``: Robot C's
+  default): BTAC in each layout, and flat-factored, through ``step_trusted``; for the trees
+  also the store's entries, live traces and bytes at the end.
 
 ``--baseline PATH`` runs the N = 2 part again in a subprocess with PATH first on PYTHONPATH (a
 checkout of another version; that part uses only ``step``, present in every version), so the
@@ -67,12 +68,12 @@ def two_joints(steps, trusted_too):
     return out
 
 
-def eight_joints(steps):
-    """Return {label: (wall, cpu)} of the N = 8 learners (hashed coder, trusted steps)."""
+def eight_joints(steps, coding='hashed'):
+    """Return {label: (wall, cpu[, entries, live, MB])} of the N = 8 learners (trusted steps)."""
     from btac_ros.core.agents import make_agent, TREE_LAYOUTS
     from btac_ros.core.state_coding import make_coder, state_point
     shape = (8,) * 8
-    coder = make_coder('hashed', shape)
+    coder = make_coder(coding, shape)
     cache = {}
 
     def features(a):
@@ -83,10 +84,11 @@ def eight_joints(steps):
     out = {}
     for algorithm, layout in [('btac', lay) for lay in TREE_LAYOUTS] + [('flat-factored', '')]:
         agent = make_agent(algorithm, layout or 'alternating', shape, coder.n_features, rng=0)
-        label = f'N=8 {algorithm} {layout}'.rstrip() + ' step_trusted'
+        label = f'N=8 {coding} {algorithm} {layout}'.rstrip() + ' step_trusted'
         out[label] = time_steps(agent, features, np.random.default_rng(0), steps, True)
         if algorithm == 'btac':
-            out[label] += (agent.policy.store.n_entries, agent.policy.store.n_live)
+            store = agent.policy.store
+            out[label] += (store.n_entries, store.n_live, store.nbytes() / 1e6)
     return out
 
 
@@ -105,11 +107,13 @@ def summary(result):
     """
     lines = []
     for label, (wall, cpu, *store) in result.items():
-        extra = f'  (store: {store[0]} entries, {store[1]} live)' if store else ''
+        extra = f'  (store: {store[0]} entries, {store[1]} live, {store[2]:.0f} MB)' \
+            if store else ''
         best = _best(cpu)
         lines.append(f'{label:36s} wall median {np.median(wall):7.1f} p99 '
-                     f'{np.percentile(wall, 99):7.1f}   cpu median {np.median(cpu):7.1f} p99 '
-                     f'{np.percentile(cpu, 99):7.1f} best block {best:7.1f} us{extra}')
+                     f'{np.percentile(wall, 99):7.1f}   cpu median {np.median(cpu):7.1f} mean '
+                     f'{cpu.mean():7.1f} p99 {np.percentile(cpu, 99):7.1f} best block '
+                     f'{best:7.1f} us{extra}')
     return lines
 
 
@@ -120,6 +124,9 @@ def main():
                         help='path of another checkout: time its N = 2 step() too')
     parser.add_argument('--repeat', type=int, default=3,
                         help='with --baseline: alternating rounds of the two trees (3)')
+    parser.add_argument('--coding', choices=('hashed', 'pairs'), default='hashed',
+                        help="N = 8 state coder: 'hashed' (8 active features) or 'pairs' (56, "
+                             "Robot C's default)")
     parser.add_argument('--two-joints-json', action='store_true', help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.two_joints_json:
@@ -162,7 +169,7 @@ def main():
     else:
         print('\n'.join(summary(here)))
     print(f'load average {os.getloadavg()[0]:.2f}')
-    print('\n'.join(summary(eight_joints(args.steps))))
+    print('\n'.join(summary(eight_joints(args.steps, args.coding))))
     print(f'load average {os.getloadavg()[0]:.2f}')
 
 

@@ -226,3 +226,32 @@ def test_store_choice():
     assert isinstance(NdTreePolicy((8,) * 8, big - 1, 'factored').store, DenseNodeStore)
     with pytest.raises(ValueError, match='store'):
         NdTreePolicy((4, 4), 2, store='hashed')
+
+
+def test_hash_table_matches_a_dict_through_growth_and_reload():
+    """Node ids up to 2^50 (the heap keys of deep trees), many growths, a reload."""
+    nf = 7
+    store = SparseNodeStore(nf, prune_tol=0.0)
+    model = {}
+    rng = np.random.default_rng(3)
+    for _ in range(400):
+        rows = np.unique(rng.integers(0, 1 << 50, size=6))
+        idx = np.sort(rng.choice(nf, size=3, replace=False))
+        coef, val = rng.normal(size=rows.size), rng.random(3)
+        store.accumulate(rows, coef, idx, val)
+        for j, c in zip(rows.tolist(), coef.tolist()):
+            for i, v in zip(idx.tolist(), val.tolist()):
+                model[(j, i)] = model.get((j, i), 0.0) + c * v
+    assert store.n_entries == len(model) and store._keys.size > 2 * 1024
+    for (j, i), e in list(model.items())[::97]:
+        assert store.trace(j, i) == e and store.slot(j, i) > 0
+        absent = [k for k in range(nf) if (j, k) not in model]
+        assert all(store.slot(j, k) == 0 for k in absent)
+    assert store.slot(1 << 51, 0) == 0 and store.trace(1 << 51, 0) == 0.0
+    nodes, features, _ = store.entries()
+    assert list(zip(nodes.tolist(), features.tolist())) == sorted(model)
+    store.update(1.0, 1.0, 1.0, 1.0)   # theta = e_pi
+    other = SparseNodeStore(nf)
+    other.load(*store.entries())
+    for (j, i), e in list(model.items())[::53]:
+        assert other.preference(j, [i], np.array([1.0])) == e

@@ -107,10 +107,14 @@ def test_nbytes_is_an_honest_count():
     assert 0.8 * traced < store.nbytes() < 1.2 * traced
 
 
-def test_memory_of_a_5000_step_run_at_8_joints():
-    """N = 8, P = 8 (16.7 million actions): weights and traces of 5000 steps far below 200 MB."""
+@pytest.mark.parametrize('coding', ['hashed', 'pairs'])
+def test_memory_of_a_5000_step_run_at_8_joints(coding):
+    """N = 8, P = 8 (16.7 million actions): weights and traces of 5000 steps below 200 MB.
+
+    'pairs' (Robot C's default coder) has 56 active features: ~4 million entries.
+    """
     shape = (8,) * 8
-    coder = make_coder('hashed', shape)
+    coder = make_coder(coding, shape)
     agent = make_agent('btac', 'alternating', shape, coder.n_features, rng=0)
     store = agent.policy.store
     rng = np.random.default_rng(0)
@@ -122,7 +126,7 @@ def test_memory_of_a_5000_step_run_at_8_joints():
         a = agent.step_trusted(float(rng.normal()), *x)
     mb = store.nbytes() / 1e6
     assert store.n_entries > 100 * steps          # the run did touch many new entries
-    assert mb < 150.0, mb
+    assert mb < 200.0, mb
     assert mb < estimate_actor_mb('btac', 'alternating', shape, coder.n_features,
                                   n_active=coder.n_active, steps=steps)
 

@@ -1,6 +1,8 @@
 """Lockstep protocol: idempotent advance at the simulator, pairing at the learner."""
+import pytest
+
 from btac_ros.control.lockstep import (CommandGate, make_tag, ObservationPairer, parse_tag,
-                                       stamp_ns)
+                                       split_wheel_count, stamp_ns, WHEEL_JOINT)
 
 
 def test_tags_round_trip_and_untagged():
@@ -103,3 +105,13 @@ def test_a_count_in_the_joint_state_survives_reordered_encoder_messages():
         # Carried in the stamped message, the count is observation 1's; paired with the
         # next Int32 message (a peer without WHEEL_JOINT), it is the late copy's.
         assert got == (200, 'a1', -151 if carried else -111, False)
+
+
+def test_split_wheel_count_takes_the_count_out_of_the_joint_state():
+    assert split_wheel_count(['j1', WHEEL_JOINT, 'j2'], [0.1, -151.0, 0.2]) == \
+        (['j1', 'j2'], [0.1, 0.2], -151)
+    assert split_wheel_count(['j1'], [0.1]) == (['j1'], [0.1], None)
+    assert split_wheel_count(['j1', WHEEL_JOINT], [0.1]) == (['j1', WHEEL_JOINT], [0.1], None)
+    for bad in (1.5, float('nan'), float('inf')):
+        with pytest.raises(ValueError, match=WHEEL_JOINT):
+            split_wheel_count([WHEEL_JOINT], [bad])

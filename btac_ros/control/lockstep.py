@@ -30,6 +30,8 @@ the wheel encoder count (and /clock). Each command answers one observation.
   its latest observation every ``idle_republish`` s, so a late learner can start.
 """
 
+import math
+
 TAG_PREFIX = 'lockstep:'
 WHEEL_JOINT = 'wheel_encoder'  # the lockstep joint state's encoder count (module doc)
 
@@ -47,6 +49,22 @@ def parse_tag(label):
         return int(label[len(TAG_PREFIX):])
     except ValueError:
         return None
+
+
+def split_wheel_count(names, positions):
+    """Return (names, positions, count) of a lockstep joint state, ``WHEEL_JOINT`` taken out.
+
+    ``count`` is None when the message has no ``WHEEL_JOINT`` (or names and positions differ
+    in length: left to the joint checks); ValueError when its value is not a whole number.
+    """
+    if WHEEL_JOINT not in names or len(names) != len(positions):
+        return names, positions, None
+    names, positions = list(names), list(positions)
+    value = positions.pop(names.index(WHEEL_JOINT))
+    names.remove(WHEEL_JOINT)
+    if not (math.isfinite(value) and value == int(value)):
+        raise ValueError(f'{WHEEL_JOINT} is not a whole number: {value!r}')
+    return names, positions, int(value)
 
 
 def stamp_ns(sec, nanosec):

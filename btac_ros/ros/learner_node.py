@@ -21,7 +21,6 @@ read-only; the live ones (``LIVE_PARAMS``) take effect at the next step.
 import array
 import dataclasses
 import json
-import math
 import os
 import pathlib
 import sys
@@ -32,7 +31,8 @@ from btac_ros.control.checkpoint import load_checkpoint, remove_stale_temporarie
     save_checkpoint
 from btac_ros.control.clocking import NS, PeriodClock, SampleHold, SimClock
 from btac_ros.control.config import LEARNER_PARAMS, LearnerConfig, LIVE_PARAMS
-from btac_ros.control.lockstep import make_tag, ObservationPairer, stamp_ns, WHEEL_JOINT
+from btac_ros.control.lockstep import make_tag, ObservationPairer, split_wheel_count, \
+    stamp_ns
 from btac_ros.control.run_stats import percentiles_ms, RunStats
 from btac_ros.control.step_log import StepLog
 from btac_ros.control.watchdog import OK, STALE, Watchdog
@@ -214,16 +214,13 @@ class LearnerNode:
         t0 = time.monotonic()
         cfg = self.cfg
         names, positions, count = msg.name, msg.position, None
-        if not self.realtime and WHEEL_JOINT in names:
+        if not self.realtime:
             # The lockstep simulator's encoder count of this observation (control.lockstep).
-            names, positions = list(names), list(positions)
-            if len(names) == len(positions):
-                value = positions.pop(names.index(WHEEL_JOINT))
-                names.remove(WHEEL_JOINT)
-                if not (math.isfinite(value) and value == int(value)):
-                    self._bad(inputs.NON_FINITE, 'joint_states')
-                    return
-                count = int(value)
+            try:
+                names, positions, count = split_wheel_count(names, positions)
+            except ValueError:
+                self._bad(inputs.NON_FINITE, 'joint_states')
+                return
         angles, problem = inputs.joint_angles(names, positions, cfg.joints,
                                               cfg.joint_low, cfg.joint_high,
                                               cfg.angle_tolerance)

@@ -35,7 +35,7 @@ HERE = pathlib.Path(__file__).resolve().parent
 
 def in_process_ms(robot, steps, seed, repeats=3):
     """Return the median (wall ms, CPU ms) per step of robot + learner in one process."""
-    from btac_ros.control.config import LearnerConfig
+    from btac_ros.control.learner_config import LearnerConfig
     from btac_ros.control.controller import LearningController
     from btac_ros.control.encoder import wrap_count
     from btac_ros.robots.crawler import CrawlerSim, default_servo

@@ -19,13 +19,14 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
 from rclpy.task import Future
-from rclpy.qos import HistoryPolicy, QoSProfile, qos_profile_sensor_data, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, Int32, MultiArrayDimension
 
-RELIABLE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
-                      reliability=ReliabilityPolicy.RELIABLE)
+from btac_ros.control import contract as c
+from btac_ros.control.lockstep import make_tag
+from btac_ros.ros.qos import CLOCK_QOS, RELIABLE_QOS as RELIABLE, SENSOR_QOS
+
 WARMUP = 100
 
 
@@ -33,7 +34,8 @@ def sim(node, executor, args):
     js, enc, clock = JointState(), Int32(), Clock()
     js.name = [f'joint{j + 1}' for j in range(args.joints)]
     pubs = [node.create_publisher(t, n, RELIABLE) for t, n in
-            ((JointState, 'joint_states'), (Int32, 'wheel_encoder'), (Clock, '/clock'))]
+            ((JointState, c.JOINT_STATES.name), (Int32, c.WHEEL_ENCODER.name),
+             (Clock, c.CLOCK.name))]
     state = {'n': 0, 't0': None}
     done = Future()
 
@@ -59,8 +61,7 @@ def sim(node, executor, args):
             done.set_result(rate)
             return
         publish()
-    node.create_subscription(Float64MultiArray, 'forward_position_controller/commands',
-                             on_command, RELIABLE)
+    node.create_subscription(Float64MultiArray, c.COMMANDS.name, on_command, RELIABLE)
     executor = executor()  # after the entities, as the nodes' runner does
     executor.add_node(node)
     while pubs[0].get_subscription_count() == 0 or pubs[1].get_subscription_count() == 0:
@@ -74,8 +75,7 @@ def sim(node, executor, args):
 def learner(node, executor, args):
     cmd = Float64MultiArray()
     cmd.layout.dim = [MultiArrayDimension(label='', size=args.joints, stride=args.joints)]
-    pub = node.create_publisher(Float64MultiArray, 'forward_position_controller/commands',
-                                RELIABLE)
+    pub = node.create_publisher(Float64MultiArray, c.COMMANDS.name, RELIABLE)
     state = {'stamp': None}
 
     def on_js(msg):
@@ -84,14 +84,13 @@ def learner(node, executor, args):
     def on_enc(msg):
         if state['stamp'] is None:
             return
-        cmd.layout.dim[0].label = f'lockstep:{state["stamp"]}'
+        cmd.layout.dim[0].label = make_tag(state['stamp'])
         cmd.data = array.array('d', [0.0] * args.joints)
         pub.publish(cmd)
         state['stamp'] = None
-    node.create_subscription(JointState, 'joint_states', on_js, qos_profile_sensor_data)
-    node.create_subscription(Int32, 'wheel_encoder', on_enc, qos_profile_sensor_data)
-    node.create_subscription(Clock, '/clock', lambda msg: None,
-                             QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
+    node.create_subscription(JointState, c.JOINT_STATES.name, on_js, SENSOR_QOS)
+    node.create_subscription(Int32, c.WHEEL_ENCODER.name, on_enc, SENSOR_QOS)
+    node.create_subscription(Clock, c.CLOCK.name, lambda msg: None, CLOCK_QOS)
     executor = executor()
     executor.add_node(node)
     forever = Future()

@@ -8,15 +8,16 @@ import argparse
 import importlib
 import sys
 
+SUMMARY = 'The btac command: one sub-command per job.'  # --help (also under python -OO)
 COMMANDS = {
     'puddle': ('btac_ros.experiments.puddle_cli', 'Reproduce the puddle-world figures.'),
     'robot': ('btac_ros.experiments.robot_cli', 'Reproduce Fig. 14 on the simulated robots.'),
-    'sweep': ('btac_ros.experiments.sweep', 'Sensitivity of the learners to their rates.'),
+    'sweep': ('btac_ros.experiments.sweep_cli', 'Sensitivity of the learners to their rates.'),
     'graph': ('btac_ros.experiments.graph', 'Run learner and simulator nodes as a ROS 2 graph.'),
-    'check-driver': ('btac_ros.experiments.check_driver',
+    'check-driver': ('btac_ros.experiments.check_driver_cli',
                      'Check a robot driver against the contract.'),
     'record': ('btac_ros.experiments.record', 'Record topics as a rosbag2 bag (MCAP).'),
-    'plot': ('btac_ros.experiments.plot', 'Learning curve and reward histogram of a bag.'),
+    'plot': ('btac_ros.experiments.bag_plot', 'Learning curve and reward histogram of a bag.'),
 }
 
 
@@ -29,7 +30,7 @@ class OneLineParser(argparse.ArgumentParser):
 
 
 def build_parser(argv):
-    parser = OneLineParser(prog='btac', description=__doc__.splitlines()[0])
+    parser = OneLineParser(prog='btac', description=SUMMARY)
     sub = parser.add_subparsers(dest='command', metavar='COMMAND', parser_class=OneLineParser)
     sub.required = True
     wanted = argv[0] if argv else None

@@ -69,6 +69,8 @@ learner:
     max_actor_mb: 1024.0
     # stop after this many steps (0 = run until shut down)
     max_steps: 0
+    # steps start once the command topic has this many subscriptions (the driver; more with a recorder or probe listening), so no first command is lost; 0 = do not wait
+    command_subscribers: 1
     # per-step log step,reward,distance_cm; '' = none
     steps_csv: ''
     # JSON summary (steps, latency, counters) at exit; '' = none

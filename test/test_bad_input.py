@@ -5,7 +5,7 @@ The learner node runs in this process, and this test plays the simulator on its 
 import numpy as np
 import pytest
 
-from btac_ros.control.config import LearnerConfig
+from btac_ros.control.learner_config import LearnerConfig
 from ros_helpers import fresh_domain, InProcess, wait_for
 
 pytestmark = pytest.mark.timeout(60)
@@ -64,18 +64,18 @@ def settle(g, seconds=0.3):
 
 def test_bad_input_is_counted_and_skipped(graph):
     g = graph
-    counters = g.learner.counters
+    counters = g.learner.loop.counters
     cfg = g.learner.cfg
     step(g, 0.0, 0)
     step(g, 0.2, 5)
-    assert g.learner.ctl.step_count == 1
+    assert g.learner.loop.ctl.step_count == 1
     bad = [
         (('joint1', 'joint2'), (float('nan'), 0.0), 'non_finite'),
         (('joint1', 'joint2'), (0.0, float('inf')), 'non_finite'),
         (('joint1',), (0.0,), 'missing_joint'),
-        (('joint1', 'joint2'), (0.0,), 'length_mismatch'),
+        (('joint1', 'joint2'), (0.0,), 'wrong_length'),
         ((), (), 'empty_joint_state'),
-        (('joint1', 'joint2'), (3.0, 0.0), 'out_of_range'),
+        (('joint1', 'joint2'), (3.0, 0.0), 'out_of_limits'),
     ]
     for i, (names, positions, _) in enumerate(bad):
         send(g, 0.4 + 0.01 * i, names, positions)
@@ -83,34 +83,34 @@ def test_bad_input_is_counted_and_skipped(graph):
     settle(g)
     for _, _, name in bad:
         assert counters[name] >= 1, name
-    assert g.learner.ctl.step_count == 1  # nothing stepped on bad joint states
+    assert g.learner.loop.ctl.step_count == 1  # nothing stepped on bad joint states
     # Unknown extra joints: counted, message used.
     step(g, 0.6, 8, names=('wheel', 'joint2', 'joint1'), positions=(9.0, 0.1, -0.1))
-    assert counters['unknown_joints'] == 1 and g.learner.ctl.step_count == 2
+    assert counters['unknown_joints'] == 1 and g.learner.loop.ctl.step_count == 2
     # A duplicated joint state does not step again.
     send(g, 0.6, count=8)
     settle(g)
-    assert counters['duplicate_joint_states'] >= 1 and g.learner.ctl.step_count == 2
+    assert counters['duplicate_joint_states'] >= 1 and g.learner.loop.ctl.step_count == 2
     # An impossible encoder jump: no reward, a fresh transition.
-    fresh = g.learner.ctl.fresh_starts
+    fresh = g.learner.loop.ctl.fresh_starts
     step(g, 0.8, 8 + 50_000)
-    assert counters['encoder_jump'] == 1 and g.learner.ctl.fresh_starts == fresh + 1
+    assert counters['encoder_jump'] == 1 and g.learner.loop.ctl.fresh_starts == fresh + 1
     # A 32-bit counter wrapping: the true difference (12 pulses) is the reward.
     step(g, 1.0, 2**31 - 5)  # one more jump (re-base near the top of the range)
-    steps = g.learner.ctl.step_count
+    steps = g.learner.loop.ctl.step_count
     step(g, 1.2, -2**31 + 7)
-    assert g.learner.ctl.step_count == steps + 1
-    assert g.learner.ctl.distance_pulses == 5 + 3 + 12
+    assert g.learner.loop.ctl.step_count == steps + 1
+    assert g.learner.loop.ctl.distance_pulses == 5 + 3 + 12
     # Time going backwards (simulator reset): counted, fresh transition.
-    fresh = g.learner.ctl.fresh_starts
+    fresh = g.learner.loop.ctl.fresh_starts
     step(g, 0.0, 0)
-    assert counters['time_backwards'] == 1 and g.learner.ctl.fresh_starts == fresh + 1
+    assert counters['time_backwards'] == 1 and g.learner.loop.ctl.fresh_starts == fresh + 1
     # Every command stayed inside the limits; every parameter is finite.
     data = np.array([c.data for c in g.commands])
     assert np.all(data >= np.array(cfg.joint_low)) and np.all(data <= np.array(cfg.joint_high))
-    assert g.learner.ctl.parameters_finite()
+    assert g.learner.loop.ctl.parameters_finite()
     # /diagnostics shows the counters (WARN, as bad input arrived in the last period).
-    g.learner._publish_diagnostics()
+    g.learner.diagnostics.publish()
 
     def values():
         return {kv.key: kv.value for kv in g.diags[-1].status[0].values} if g.diags else {}

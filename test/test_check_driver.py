@@ -11,7 +11,7 @@ import pytest
 from btac_ros import cli
 from btac_ros.control import driver_checks as dc
 from btac_ros.control.encoder import wrap_difference
-from btac_ros.experiments import check_driver as cd
+from btac_ros.experiments import check_driver_cli as cd
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 FAKE = ROOT / 'test' / 'fake_drivers.py'
@@ -107,7 +107,7 @@ def test_options_reach_the_probe_unchanged_through_json():
 
 def test_options_are_parsed_without_rclpy():
     code = ('import sys; from btac_ros import cli; '
-            "from btac_ros.experiments import check_driver as cd; "
+            "from btac_ros.experiments import check_driver_cli as cd; "
             "cd.config_from_args(cli.build_parser(['check-driver']).parse_args("
             "['check-driver', '--joints', 'a,b,c', '--limits=-1:1', '--move'])); "
             "print('rclpy' in sys.modules)")

@@ -18,9 +18,9 @@ def test_config_file_is_current(path, text):
 
 
 def test_generated_yaml_holds_the_dataclass_defaults():
-    from btac_ros.control.config import LearnerConfig
-    from btac_ros.drivers.config import ServoDriverConfig
-    from btac_ros.robots.config import SimulatorConfig
+    from btac_ros.control.learner_config import LearnerConfig
+    from btac_ros.control.driver_config import ServoDriverConfig
+    from btac_ros.control.simulator_config import SimulatorConfig
     for node, cls in (('learner', LearnerConfig), ('simulator', SimulatorConfig),
                       ('servo_driver', ServoDriverConfig)):
         ros = yaml.safe_load((ROOT / 'config' / f'{node}.yaml').read_text())[node][

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from btac_ros.control.checkpoint import load_checkpoint, save_checkpoint
-from btac_ros.control.config import LearnerConfig
+from btac_ros.control.learner_config import LearnerConfig
 from btac_ros.control.controller import LearningController
 from btac_ros.core.actor_critic import ActorCritic
 from btac_ros.core.tile_coding import TileCoder

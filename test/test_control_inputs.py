@@ -26,13 +26,13 @@ def test_extra_joints_are_used_but_counted():
 
 @pytest.mark.parametrize('names, positions, problem', [
     ([], [], inputs.EMPTY),
-    (['joint1', 'joint2'], [0.1], inputs.LENGTH_MISMATCH),
-    (['joint1', 'joint1'], [0.1, 0.2], inputs.LENGTH_MISMATCH),
+    (['joint1', 'joint2'], [0.1], inputs.WRONG_LENGTH),
+    (['joint1', 'joint1'], [0.1, 0.2], inputs.DUPLICATE_JOINT),
     (['joint1'], [0.1], inputs.MISSING_JOINT),
     (['joint1', 'joint2'], [float('nan'), 0.0], inputs.NON_FINITE),
     (['joint1', 'joint2'], [0.0, float('-inf')], inputs.NON_FINITE),
-    (['joint1', 'joint2'], [0.0, 0.71], inputs.OUT_OF_RANGE),
-    (['joint1', 'joint2'], [-3.0, 0.0], inputs.OUT_OF_RANGE),
+    (['joint1', 'joint2'], [0.0, 0.71], inputs.OUT_OF_LIMITS),
+    (['joint1', 'joint2'], [-3.0, 0.0], inputs.OUT_OF_LIMITS),
 ])
 def test_bad_joint_states_are_skipped(names, positions, problem):
     assert angles(names, positions) == (None, problem)

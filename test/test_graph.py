@@ -8,7 +8,7 @@ import pytest
 
 from btac_ros.cli import main as btac
 from btac_ros.control.checkpoint import load_checkpoint
-from btac_ros.control.config import LearnerConfig
+from btac_ros.control.learner_config import LearnerConfig
 from btac_ros.control.controller import LearningController
 from btac_ros.robots.crawler import default_servo
 from btac_ros.experiments import graph

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from btac_ros.control.checkpoint import load_checkpoint
-from btac_ros.control.config import LearnerConfig
+from btac_ros.control.learner_config import LearnerConfig
 from btac_ros.control.controller import LearningController
 from ros_helpers import (child_env, Children, fresh_domain, InProcess, node_argv, wait_for)
 
@@ -43,7 +43,7 @@ def test_bad_parameter_exits_with_one_line(tmp_path, params, words):
 
 def learner_node(g, **params):
     """Build a LearnerNode in ``g`` as the node's main does: declared parameters."""
-    from btac_ros.control.config import LEARNER_PARAMS
+    from btac_ros.control.learner_config import LEARNER_PARAMS
     from btac_ros.core.settings import from_values
     from btac_ros.ros.learner_node import LearnerNode
     from btac_ros.ros.params import declare
@@ -101,22 +101,22 @@ def test_services_pause_resume_and_save(inproc):
     g = inproc
     t = drive(g, 30)
     wait_for(lambda: len(g.rewards) >= 29 and len(g.distances) >= 29, 5, g.spin, 'rewards')
-    assert g.distances[-1].data == pytest.approx(g.learner.ctl.distance_m)
+    assert g.distances[-1].data == pytest.approx(g.learner.loop.ctl.distance_m)
     response = g.call(g.set_learning, g.SetBool.Request(data=False))
-    assert response.success and not g.learner.ctl.learning
-    before = {k: v.copy() for k, v in g.learner.ctl.agent.state_dict().items()}
+    assert response.success and not g.learner.loop.ctl.learning
+    before = {k: v.copy() for k, v in g.learner.loop.ctl.agent.state_dict().items()}
     t = drive(g, 20, t)
-    for k, v in g.learner.ctl.agent.state_dict().items():
+    for k, v in g.learner.loop.ctl.agent.state_dict().items():
         np.testing.assert_array_equal(v, before[k])  # paused: acted, nothing learned
     assert g.call(g.set_learning, g.SetBool.Request(data=True)).success
     drive(g, 20, t)
-    after = g.learner.ctl.agent.state_dict()
+    after = g.learner.loop.ctl.agent.state_dict()
     assert any(not np.array_equal(after[k], before[k]) for k in after)
     response = g.call(g.save, g.Trigger.Request())
     assert response.success, response.message
     ckpt = load_checkpoint(g.cfg.checkpoint_path, config_hash=g.cfg.learner_hash(),
                            shapes=LearningController(g.cfg).param_shapes())
-    assert ckpt['step'] == g.learner.ctl.step_count == 69
+    assert ckpt['step'] == g.learner.loop.ctl.step_count == 69
     np.testing.assert_array_equal(ckpt['params']['theta'], after['theta'])
 
 
@@ -141,10 +141,10 @@ def test_read_only_parameters_are_rejected_live_ones_apply_at_the_next_step(inpr
     assert not bad.successful and "'alpha_pi'" in bad.reason
     ok = set_params(alpha_pi=0.05, max_step_change=0.1, stale_timeout=20)
     assert all(r.successful for r in ok)
-    assert g.learner.ctl.agent.alpha_pi == 0.1  # taken at the next step, not before
+    assert g.learner.loop.ctl.agent.alpha_pi == 0.1  # taken at the next step, not before
     drive(g, 1, t)
-    assert g.learner.ctl.agent.alpha_pi == 0.05 and g.learner.ctl.safety.max_step == 0.1
-    assert g.learner.watchdog.timeout == 20.0 and g.learner.cfg.stale_timeout == 20.0
+    assert g.learner.loop.ctl.agent.alpha_pi == 0.05 and g.learner.loop.ctl.safety.max_step == 0.1
+    assert g.learner.loop.watchdog.timeout == 20.0 and g.learner.loop.cfg.stale_timeout == 20.0
     assert g.call(g.save, g.Trigger.Request()).success
     ckpt = load_checkpoint(g.cfg.checkpoint_path, config_hash=g.cfg.learner_hash(),
                            shapes=LearningController(g.cfg).param_shapes())
@@ -177,8 +177,8 @@ def test_a_step_never_uses_an_observation_from_the_future(tmp_path):
             pub_enc.publish(Int32(data=len(stamps)))
             stamps.append(stamp)
         wait_for(lambda: commands, 10, g.spin, 'a command')
-        assert learner._last_obs_stamp == stamps[0]
-        assert min(learner.stats.age) >= 0.0
+        assert learner.loop.last_obs_stamp == stamps[0]
+        assert min(learner.loop.stats.age) >= 0.0
         assert commands[0].layout.dim[0].label.startswith('period:')
     finally:
         g.close()

@@ -4,7 +4,7 @@ import xml.etree.ElementTree as ET
 import pytest
 
 from btac_ros.robots.models import check_robot, model, MODELS, RobotModel, ROBOTS
-from btac_ros.robots.servo import ServoConfig
+from btac_ros.robots.servo_model import ServoConfig
 
 
 def test_one_name_list():

@@ -1,7 +1,7 @@
 """Node parameter helpers: --help detection and text, read-only and live declaration."""
 import pytest
 
-from btac_ros.control.config import LEARNER_PARAMS
+from btac_ros.control.learner_config import LEARNER_PARAMS
 from btac_ros.ros.params import declare, help_text, wants_help
 from ros_helpers import fresh_domain, InProcess
 

@@ -216,7 +216,7 @@ def test_startup_fault_is_one_line_and_exit_2(faults, fault):
 
 
 def test_help_lists_every_parameter_without_ros():
-    from btac_ros.drivers.config import ServoDriverConfig
+    from btac_ros.control.driver_config import ServoDriverConfig
     code = ('import sys; from btac_ros.ros import servo_driver_node as n; '
             "n.main(['servo_driver', '--help']); print('rclpy' in sys.modules)")
     out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from btac_ros.robots.config import SimulatorConfig
+from btac_ros.control.simulator_config import SimulatorConfig
 from btac_ros.control.lockstep import make_tag, WHEEL_JOINT
 from ros_helpers import fresh_domain, InProcess, wait_for
 

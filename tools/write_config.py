@@ -9,11 +9,11 @@ test/test_config_files.py fails while a file is out of date.
 import pathlib
 import sys
 
-from btac_ros.control.config import LEARNER_PARAMS
+from btac_ros.control.learner_config import LEARNER_PARAMS
 from btac_ros.core.settings import PAPER_ROBOT, Param, param_table, param_yaml, RATE_NAMES, \
     TUNED_ROBOT
-from btac_ros.drivers.config import ServoDriverConfig
-from btac_ros.robots.config import SIMULATOR_PARAMS
+from btac_ros.control.driver_config import ServoDriverConfig
+from btac_ros.control.simulator_config import SIMULATOR_PARAMS
 from btac_ros.robots.models import MODELS
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]

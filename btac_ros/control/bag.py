@@ -22,6 +22,7 @@ import struct
 import threading
 import time
 
+from btac_ros.control import contract
 from btac_ros.core.settings import check, is_finite_number, setting
 
 # Topics recorded by default: the robot contract (relative names, resolved in the root
@@ -29,15 +30,10 @@ from btac_ros.core.settings import check, is_finite_number, setting
 # Per topic: type and whether the recorder subscribes reliably. Sensor topics are
 # subscribed best effort, so a driver publishing with sensor-data QoS is recorded too, and
 # so is /clock (a stream like them): no acknowledgements for the robot's side to serve.
-DEFAULT_TOPICS = {
-    '/joint_states': ('sensor_msgs/msg/JointState', False),
-    '/wheel_encoder': ('std_msgs/msg/Int32', False),
-    '/forward_position_controller/commands': ('std_msgs/msg/Float64MultiArray', True),
-    '/clock': ('rosgraph_msgs/msg/Clock', False),
-    '/diagnostics': ('diagnostic_msgs/msg/DiagnosticArray', True),
-    '/learner/reward': ('std_msgs/msg/Float64', True),
-    '/learner/distance': ('std_msgs/msg/Float64', True),
-}
+DEFAULT_TOPICS = {t.absolute(): (t.type, reliable) for t, reliable in (
+    (contract.JOINT_STATES, False), (contract.WHEEL_ENCODER, False),
+    (contract.COMMANDS, True), (contract.CLOCK, False), (contract.DIAGNOSTICS, True),
+    (contract.REWARD, True), (contract.DISTANCE, True))}
 CHUNK_BYTES = 256 * 1024
 FLUSH_INTERVAL = 0.5  # s
 MCAP_MAGIC = b'\x89MCAP0\r\n'

@@ -1,6 +1,6 @@
 """The verdicts of ``btac check-driver``, ROS-free: what arrived, and whether it conforms.
 
-The rclpy probe (:mod:`btac_ros.ros.check_driver`) feeds :class:`JointStateStats` and
+The rclpy probe (:mod:`btac_ros.ros.check_driver_probe`) feeds :class:`JointStateStats` and
 :class:`EncoderStats` with the messages it receives and turns them into :class:`Check` rows
 with the functions here. Joint states are judged by :func:`btac_ros.control.inputs.
 joint_angles`, the learner's own check, so a driver passes exactly when the learner would
@@ -13,8 +13,6 @@ import math
 from btac_ros.control import inputs
 from btac_ros.control.encoder import wrap_difference
 
-ENCODER_BITS = (16, 32, 64)
-MAX_JOINTS = 32
 # Arrival jitter allowed on top of max_pulse_rate when judging an encoder jump, s.
 JITTER_S = 0.1
 
@@ -119,7 +117,7 @@ class JointStateStats:
         if problem in (inputs.EMPTY, inputs.MISSING_JOINT):
             self.missing += 1
             return
-        if problem == inputs.LENGTH_MISMATCH:
+        if problem in (inputs.WRONG_LENGTH, inputs.DUPLICATE_JOINT):
             self.malformed += 1
             return
         where = {n: i for i, n in enumerate(names)}
@@ -129,7 +127,7 @@ class JointStateStats:
                 if not math.isfinite(value):
                     self.non_finite[j] = self.non_finite.get(j, 0) + 1
             return
-        if problem == inputs.OUT_OF_RANGE:
+        if problem == inputs.OUT_OF_LIMITS:
             for j, value, lo, hi in zip(self.joints, values, self.low, self.high):
                 if value < lo - self.margin or value > hi + self.margin:
                     worst = self.out_of_range.get(j)

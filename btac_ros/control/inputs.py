@@ -8,15 +8,15 @@ import math
 
 import numpy as np
 
-# Problem codes, also the counter names on /diagnostics.
+# Problem codes, also the counter names on /diagnostics; one code per kind of fault, for
+# joint states and commands alike.
 EMPTY = 'empty_joint_state'
-LENGTH_MISMATCH = 'length_mismatch'
+WRONG_LENGTH = 'wrong_length'        # names vs positions, or a command's value count
+DUPLICATE_JOINT = 'duplicate_joint'  # a joint name twice in one joint state
 MISSING_JOINT = 'missing_joint'
 UNKNOWN_JOINTS = 'unknown_joints'
 NON_FINITE = 'non_finite'
-OUT_OF_RANGE = 'out_of_range'
-WRONG_LENGTH = 'wrong_length'
-OUT_OF_LIMITS = 'out_of_limits'
+OUT_OF_LIMITS = 'out_of_limits'      # an angle or target outside the joint's range
 
 
 def joint_angles(names, positions, joints, low, high, tolerance):
@@ -24,7 +24,8 @@ def joint_angles(names, positions, joints, low, high, tolerance):
 
     Joints are matched by name, not order. Extra joints are allowed (returned with the
     problem UNKNOWN_JOINTS, so they are counted but the message is used). Skipped (None):
-    empty message, names and positions of different lengths, a wanted joint missing,
+    empty message, names and positions of different lengths, a name twice, a wanted joint
+    missing,
     a non-finite angle, an angle more than ``tolerance`` outside [low, high].
     """
     names = list(names)
@@ -32,10 +33,10 @@ def joint_angles(names, positions, joints, low, high, tolerance):
     if not names and not positions:
         return None, EMPTY
     if len(names) != len(positions):
-        return None, LENGTH_MISMATCH
+        return None, WRONG_LENGTH
     where = {n: i for i, n in enumerate(names)}
     if len(where) != len(names):
-        return None, LENGTH_MISMATCH
+        return None, DUPLICATE_JOINT
     try:
         angles = [float(positions[where[j]]) for j in joints]
     except KeyError:
@@ -44,7 +45,7 @@ def joint_angles(names, positions, joints, low, high, tolerance):
         return None, NON_FINITE
     for a, lo, hi in zip(angles, low, high):
         if a < lo - tolerance or a > hi + tolerance:
-            return None, OUT_OF_RANGE
+            return None, OUT_OF_LIMITS
     problem = UNKNOWN_JOINTS if len(names) > len(joints) else None
     return np.array(angles), problem
 

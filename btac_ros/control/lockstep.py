@@ -32,8 +32,10 @@ the wheel encoder count (and /clock). Each command answers one observation.
 
 import math
 
+from btac_ros.control.contract import WHEEL_ENCODER
+
 TAG_PREFIX = 'lockstep:'
-WHEEL_JOINT = 'wheel_encoder'  # the lockstep joint state's encoder count (module doc)
+WHEEL_JOINT = WHEEL_ENCODER.name  # the lockstep joint state's encoder count (module doc)
 
 
 def make_tag(stamp_ns):

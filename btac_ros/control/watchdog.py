@@ -1,4 +1,5 @@
 """Staleness of the two sensor streams: WAITING -> OK <-> STALE."""
+from btac_ros.control.contract import SENSOR_TOPICS
 
 WAITING, OK, STALE = 'WAITING', 'OK', 'STALE'
 
@@ -12,7 +13,7 @@ class Watchdog:
     edge (stop learning on OK -> STALE, start a fresh transition on STALE -> OK).
     """
 
-    STREAMS = ('joint_states', 'wheel_encoder')
+    STREAMS = tuple(t.name for t in SENSOR_TOPICS)
 
     def __init__(self, timeout):
         if not timeout > 0:

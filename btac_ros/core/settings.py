@@ -9,8 +9,8 @@ keeps its meaning as ``metadata['doc']``; :func:`doc` reads it back.
   reproduction. Other profiles (``ROBOT_PROFILES``) are flagged departures from the paper.
 * :class:`RobotTask`: the robots' task (positions, period, run length, wheel, reward clip).
 
-Node configurations (``btac_ros.control.config``, ``btac_ros.robots.config``,
-``btac_ros.drivers.config``) are frozen dataclasses built the same way; :func:`param_table`
+Node configurations (``btac_ros.control.learner_config``, ``btac_ros.control.simulator_config``,
+``btac_ros.control.driver_config``) are frozen dataclasses built the same way; :func:`param_table`
 turns one into the node's ROS parameter table (and so its ``--help`` and YAML), and
 :func:`from_values` builds it from parameter values, a bad one raising :class:`ConfigError`.
 """

@@ -10,12 +10,23 @@ mock pin factory, and the serial port by a pyserial ``loop://`` port.
 import errno
 import warnings
 
-from btac_ros.drivers.config import StartupError
-from btac_ros.drivers.encoders import GpioEncoder, NoEncoder, SerialEncoder
+from btac_ros.core.settings import ConfigError
+from btac_ros.drivers.encoder_inputs import GpioEncoder, NoEncoder, SerialEncoder
 from btac_ros.drivers.mock_bus import MockBus
 from btac_ros.drivers.pca9685 import PCA9685
 
 MOCK_SERIAL = 'loop://'
+
+
+class StartupError(ConfigError):
+    """A hardware fault at start-up: ``str()`` is one line naming the parameter and cause."""
+
+    def __init__(self, name, problem):
+        super().__init__(name, problem)
+        self.args = (f'{name}: {problem}',)
+
+    def __str__(self):
+        return self.args[0]
 
 
 def open_bus(cfg):

@@ -170,7 +170,7 @@ def read_steps(path):
 
 def plot_curve(path, step, distance_cm, title):
     """Write the learning curve (distance against step, as the paper's Fig. 14)."""
-    from btac_ros.experiments.plotting import pyplot
+    from btac_ros.experiments.figures import pyplot
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(6, 4))
     ax.plot(step, distance_cm, lw=1.5)

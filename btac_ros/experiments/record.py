@@ -15,14 +15,14 @@ import subprocess
 import sys
 import time
 
+from btac_ros.control import contract
 from btac_ros.experiments.args import fail, positive_float
 
 READY = 'recording to'  # the recorder's log line once its default subscriptions exist
 MATCHED = 'matched'  # the recorder's log line '<MATCHED> <topic>: ...' (first publisher)
 FIRST = 'first message on'  # the recorder's log line '<FIRST> <topic>'
-SIM_TOPICS = ('/joint_states', '/wheel_encoder', '/clock')
-LEARNER_TOPICS = ('/forward_position_controller/commands', '/learner/reward',
-                  '/learner/distance')
+SIM_TOPICS = tuple(t.absolute() for t in (*contract.SENSOR_TOPICS, contract.CLOCK))
+LEARNER_TOPICS = tuple(t.absolute() for t in contract.LEARNER_TOPICS)
 
 
 def add_arguments(parser):

@@ -40,7 +40,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from btac_ros.control.config import LearnerConfig
+from btac_ros.control.learner_config import LearnerConfig
 from btac_ros.core.agents import check_actor_memory, make_agent, make_coder, state_point, \
     TREE_LAYOUTS
 from btac_ros.core.settings import PAPER_ROBOT, PAPER_TASK, ROBOT_PROFILES
@@ -329,7 +329,7 @@ LABELS = {'btac': 'binary-tree AC', 'flat': 'flat AC', 'random': 'random actions
 
 def plot(path, results, robots, algorithms, seeds, steps, cm_per_pulse=CM_PER_PULSE):
     """Save the Fig. 14 analogue: accumulated distance vs step, one panel per robot."""
-    from btac_ros.experiments.plotting import pyplot
+    from btac_ros.experiments.figures import pyplot
     plt = pyplot()
     fig, axes = plt.subplots(1, len(robots), figsize=(5.5 * len(robots), 4), squeeze=False)
     for ax, r in zip(axes[0], robots):

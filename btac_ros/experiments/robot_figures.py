@@ -10,7 +10,7 @@ import sys
 
 import numpy as np
 
-from btac_ros.experiments.plotting import pyplot
+from btac_ros.experiments.figures import pyplot
 from btac_ros.robots.crawler import CrawlerSim
 from btac_ros.robots.gaits import gait
 from btac_ros.robots.models import ROBOTS

@@ -3,7 +3,7 @@
 ``CrawlerSim`` loads a robot of :mod:`btac_ros.robots.models` (Robot A: a box body with a
 two-link arm; Robot B: two boxes joined by a bend and a twist joint; Robot C: a quadruped with
 8 servos) from the URDF files shipped in ``btac_ros/robots/urdf``, drives its N joints as
-hobby servos (:mod:`btac_ros.robots.servo`) and counts the pulses of the 3 cm measuring wheel
+hobby servos (:mod:`btac_ros.robots.servo_model`) and counts the pulses of the 3 cm measuring wheel
 (:mod:`btac_ros.robots.wheel`). One physics client per instance, DIRECT by default
 (``gui=True`` opens a window for a person to watch).
 """
@@ -16,7 +16,7 @@ import time
 import numpy as np
 
 from btac_ros.robots.models import check_robot, model, ROBOTS
-from btac_ros.robots.servo import ServoConfig
+from btac_ros.robots.servo_model import ServoConfig
 from btac_ros.robots.wheel import MeasuringWheel
 
 __all__ = ['ServoConfig', 'CrawlerSim', 'ROBOTS', 'default_servo', 'default_urdf']

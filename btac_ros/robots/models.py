@@ -14,7 +14,7 @@ A gait is a cycle of joint-target index tuples, one per 0.2 s control step, held
 from dataclasses import dataclass
 import pathlib
 
-from btac_ros.robots.servo import ServoConfig
+from btac_ros.robots.servo_model import ServoConfig
 
 URDF_DIR = pathlib.Path(__file__).resolve().parent / 'urdf'
 

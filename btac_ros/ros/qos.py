@@ -1,13 +1,19 @@
-"""QoS profiles of the btac_ros topics."""
+"""rclpy QoS profiles of the contract's plain-data ones (:mod:`btac_ros.control.contract`)."""
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 
-# Learner's sensor subscriptions: best effort, so both reliable and best-effort publishers
-# (drivers, the simulator) match.
-SENSOR_QOS = qos_profile_sensor_data
-# Commands and the simulator's sensor publishers: reliable, a short queue.
-RELIABLE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
-                          reliability=ReliabilityPolicy.RELIABLE)
-# The learner's own /clock subscription (realtime under sim time): best effort, so reliable
-# and best-effort clock publishers match; a few deep, since each message may start a step.
-CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
-                       reliability=ReliabilityPolicy.BEST_EFFORT)
+from btac_ros.control import contract
+
+
+def profile(qos):
+    """Return the rclpy QoSProfile of a :class:`btac_ros.control.contract.Qos`."""
+    if qos == contract.SENSOR:
+        return qos_profile_sensor_data
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=qos.depth,
+                      reliability=ReliabilityPolicy.RELIABLE if qos.reliable
+                      else ReliabilityPolicy.BEST_EFFORT)
+
+
+SENSOR_QOS = profile(contract.SENSOR)
+RELIABLE_QOS = profile(contract.RELIABLE)
+CLOCK_QOS = profile(contract.CLOCK_READER)
+DEFAULT_QOS = profile(contract.DEFAULT)

@@ -152,15 +152,18 @@ class RecorderNode:
                       f'{time.process_time() - self._cpu0:.3f} s since start-up')
 
 
+SUMMARY = 'Topic recorder writing a rosbag2 bag, MCAP storage (btac_ros).'
+
+
 def make(node, cfg):
-    """Topic recorder writing a rosbag2 bag, MCAP storage (btac_ros)."""
+    """Return the recorder node's shell on ``node``."""
     return RecorderNode(node, cfg)
 
 
 def main(argv=None):
     argv = sys.argv if argv is None else argv
     from btac_ros.ros.runner import run_node
-    return run_node(argv, NAME, RECORDER_PARAMS, RecorderConfig, make, 'recorder')
+    return run_node(argv, NAME, RECORDER_PARAMS, RecorderConfig, make, 'recorder', SUMMARY)
 
 
 if __name__ == '__main__':

@@ -34,12 +34,16 @@ def spin_until_stopped(executor, wrapper):
             signal.signal(s, h)
 
 
-def run_node(argv, name, params, config_cls, build, prog):
-    """Shared main of both nodes: --help, rclpy init, config errors as one line, spin, close."""
+def run_node(argv, name, params, config_cls, build, prog, summary):
+    """Shared main of the nodes: --help, rclpy init, config errors as one line, spin, close.
+
+    ``summary`` is the one-line description ``--help`` prints (a string, not a docstring:
+    ``python -OO`` drops those).
+    """
     from btac_ros.ros.params import declare, help_text, wants_help
     if wants_help(argv[1:]):
         yaml_name = f'{name}.yaml'
-        sys.stdout.write(help_text(prog, params, yaml_name, build.__doc__.splitlines()[0]))
+        sys.stdout.write(help_text(prog, params, yaml_name, summary))
         return 0
     import rclpy
     from rclpy.experimental import EventsExecutor

@@ -12,28 +12,29 @@ import array
 import sys
 import time
 
+from btac_ros.control import contract as c
 from btac_ros.control.encoder import wrap_count
+from btac_ros.control.status import Status
 from btac_ros.core.settings import param_table
-from btac_ros.drivers import encoders
-from btac_ros.drivers.config import ServoDriverConfig
+from btac_ros.drivers import encoder_inputs
+from btac_ros.control.driver_config import ServoDriverConfig
 from btac_ros.drivers.hardware import open_board, open_bus, open_encoder
 from btac_ros.drivers.pca9685 import actual_frequency
-from btac_ros.drivers.servos import I2C_ERRORS, Servos
+from btac_ros.drivers.pwm_servos import I2C_ERRORS, Servos
 
 NAME = 'servo_driver'
 PARAMS = param_table(ServoDriverConfig)
 THROTTLE = 5.0
-ENCODER_BITS = 32    # the Int32 of wheel_encoder
 
 
 class ServoDriverNode:
-    """The driver: a thin ROS shell around :class:`btac_ros.drivers.servos.Servos`."""
+    """The driver: a thin ROS shell around :class:`btac_ros.drivers.pwm_servos.Servos`."""
 
     def __init__(self, node, cfg):
-        from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.clock import Clock, ClockType
         from sensor_msgs.msg import JointState
         from std_msgs.msg import Float64MultiArray, Int32
+        from btac_ros.ros.diagnostics import DiagnosticsPublisher
         from btac_ros.ros.qos import RELIABLE_QOS, SENSOR_QOS
 
         self.node = node
@@ -55,14 +56,13 @@ class ServoDriverNode:
         self._js = JointState()
         self._js.name = list(cfg.joints)
         self._enc = Int32()
-        self.pub_js = node.create_publisher(JointState, 'joint_states', SENSOR_QOS)
-        self.pub_enc = node.create_publisher(Int32, 'wheel_encoder', SENSOR_QOS)
-        self.pub_diag = node.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        node.create_subscription(Float64MultiArray, 'forward_position_controller/commands',
-                                 self._on_command, RELIABLE_QOS)
+        self.pub_js = node.create_publisher(JointState, c.JOINT_STATES.name, SENSOR_QOS)
+        self.pub_enc = node.create_publisher(Int32, c.WHEEL_ENCODER.name, SENSOR_QOS)
+        self.diagnostics = DiagnosticsPublisher(node, NAME, self.status)
+        node.create_subscription(Float64MultiArray, c.COMMANDS.name, self._on_command,
+                                 RELIABLE_QOS)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         node.create_timer(1.0 / cfg.publish_rate, self._on_tick, clock=steady)
-        node.create_timer(1.0, self._publish_diagnostics, clock=steady)
         frequency = actual_frequency(board.pre_scale)
         self.log.info(f'{len(cfg.joints)} servos on channels {list(cfg.channels)} of the '
                       f'{cfg.hardware} board at 0x{cfg.i2c_address:02x}, PWM {frequency:.2f} Hz '
@@ -81,20 +81,20 @@ class ServoDriverNode:
                 else 'holding the targets'
             self.log.warning(f'no command for {self.cfg.command_timeout} s: {what}')
         self.encoder.poll()
-        resets = self.encoder.counters.get(encoders.RESETS, 0)
+        resets = self.encoder.counters.get(encoder_inputs.RESETS, 0)
         if resets > self._resets_seen:
             self._resets_seen = resets
             self.log.warning('encoder counter reset (the count went back to 0); '
                              'wheel_encoder stays cumulative')
-            self._publish_diagnostics()
+            self.diagnostics.publish()
         self._js.header.stamp = self.node.get_clock().now().to_msg()
         self._js.position = array.array('d', self.servos.angles)
-        self._enc.data = wrap_count(self.encoder.count, ENCODER_BITS)
+        self._enc.data = wrap_count(self.encoder.count, c.WHEEL_ENCODER_BITS)
         self.pub_js.publish(self._js)
         self.pub_enc.publish(self._enc)
 
-    def _publish_diagnostics(self):
-        from btac_ros.ros.diagnostics import diagnostic_array
+    def status(self):
+        """Return the driver's Status for /diagnostics."""
         counters = {**self.servos.counters, **self.encoder.counters}
         grew, self._counted = sum(counters.values()) > self._counted, sum(counters.values())
         if counters[I2C_ERRORS]:
@@ -110,9 +110,7 @@ class ServoDriverNode:
         values = {'hardware': self.cfg.hardware, 'encoder': self.cfg.encoder,
                   'commands': self.servos.commands, 'wheel_count': self.encoder.count,
                   **counters}
-        self.pub_diag.publish(diagnostic_array(
-            self.node.get_clock().now().to_msg(),
-            f'{NAME}: {self.node.get_fully_qualified_name()}', level, message, values))
+        return Status(level, message, values)
 
     def _close_hardware(self):
         if self.servos is not None:
@@ -128,15 +126,18 @@ class ServoDriverNode:
         self.log.info(f'stopped after {self.servos.commands} commands: servos {what}')
 
 
+SUMMARY = 'Hobby-servo driver: PCA9685 board over I2C and a measuring wheel (btac_ros).'
+
+
 def make(node, cfg):
-    """Hobby-servo driver: PCA9685 board over I2C and a measuring wheel (btac_ros)."""
+    """Return the driver node's shell on ``node``."""
     return ServoDriverNode(node, cfg)
 
 
 def main(argv=None):
     from btac_ros.ros.runner import run_node
     argv = sys.argv if argv is None else argv
-    return run_node(argv, NAME, PARAMS, ServoDriverConfig, make, NAME)
+    return run_node(argv, NAME, PARAMS, ServoDriverConfig, make, NAME, SUMMARY)
 
 
 if __name__ == '__main__':

@@ -16,12 +16,13 @@ import array
 import sys
 import time
 
-from btac_ros.control import inputs
-from btac_ros.robots.config import SIMULATOR_PARAMS, SimulatorConfig
+from btac_ros.control import contract as c, inputs
+from btac_ros.control.status import Counters, Status
+from btac_ros.control.simulator_config import SIMULATOR_PARAMS, SimulatorConfig
 from btac_ros.control.encoder import wrap_count
 from btac_ros.control.lockstep import CommandGate, parse_tag, WHEEL_JOINT
 
-NAME = 'simulator'
+NAME = c.SIMULATOR_NODE
 THROTTLE = 5.0
 CPU_EVERY = 64  # steps between readings of the process CPU time
 COUNTERS = (inputs.WRONG_LENGTH, inputs.NON_FINITE, inputs.OUT_OF_LIMITS, 'ignored_commands',
@@ -34,13 +35,12 @@ class SimulatorNode:
     def __init__(self, node, cfg):
         import dataclasses
         from rclpy.clock import Clock, ClockType
-        from diagnostic_msgs.msg import DiagnosticArray
         from rosgraph_msgs.msg import Clock as ClockMsg
         from sensor_msgs.msg import JointState
         from std_msgs.msg import Float64MultiArray, Int32
         from std_srvs.srv import Trigger
         from btac_ros.robots.crawler import CrawlerSim, default_servo
-        from btac_ros.ros.diagnostics import Counters
+        from btac_ros.ros.diagnostics import DiagnosticsPublisher
         from btac_ros.ros.qos import RELIABLE_QOS
 
         self.node = node
@@ -62,17 +62,16 @@ class SimulatorNode:
             self._js.name.append(WHEEL_JOINT)  # the encoder count, in the stamped message
         self._enc = Int32()
         self._clock = ClockMsg()
-        self.pub_js = node.create_publisher(JointState, 'joint_states', RELIABLE_QOS)
-        self.pub_enc = node.create_publisher(Int32, 'wheel_encoder', RELIABLE_QOS)
-        self.pub_diag = node.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.sub_cmd = node.create_subscription(Float64MultiArray,
-                                                'forward_position_controller/commands',
+        # Reliable sensor writers: in lockstep no observation may be lost.
+        self.pub_js = node.create_publisher(JointState, c.JOINT_STATES.name, RELIABLE_QOS)
+        self.pub_enc = node.create_publisher(Int32, c.WHEEL_ENCODER.name, RELIABLE_QOS)
+        self.sub_cmd = node.create_subscription(Float64MultiArray, c.COMMANDS.name,
                                                 self._on_command, RELIABLE_QOS)
-        node.create_service(Trigger, '~/reset', self._srv_reset)
+        node.create_service(Trigger, c.RESET, self._srv_reset)
+        self.diagnostics = DiagnosticsPublisher(node, NAME, self.status)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
-        node.create_timer(1.0, self._publish_diagnostics, clock=steady)
         if cfg.mode == 'lockstep':
-            self.pub_clock = node.create_publisher(ClockMsg, '/clock', RELIABLE_QOS)
+            self.pub_clock = node.create_publisher(ClockMsg, c.CLOCK.name, RELIABLE_QOS)
             node.create_timer(cfg.idle_republish / 2, self._on_idle, clock=steady)
             self._last_pub = 0.0
             self._publish()
@@ -162,17 +161,15 @@ class SimulatorNode:
         response.message = 'reset: simulated time and encoder at zero'
         return response
 
-    def _publish_diagnostics(self):
-        from btac_ros.ros.diagnostics import diagnostic_array
+    def status(self):
+        """Return the simulator's Status for /diagnostics."""
         level = 'WARN' if self.counters.take_new() else 'OK'
         message = 'bad commands in the last period (see counters)' if level == 'WARN' \
             else 'running'
         values = {'robot': self.cfg.robot, 'joints': len(self.sim.joint_names),
                   'mode': self.cfg.mode, 'steps': self.steps,
                   'sim_time': f'{self.sim.sim_time:.3f}', **self.counters}
-        self.pub_diag.publish(diagnostic_array(
-            self.node.get_clock().now().to_msg(),
-            f'{NAME}: {self.node.get_fully_qualified_name()}', level, message, values))
+        return Status(level, message, values)
 
     def close(self):
         """Log the step count and CPU time spent stepping; disconnect the physics client."""
@@ -182,15 +179,18 @@ class SimulatorNode:
         self.sim.close()
 
 
+SUMMARY = 'PyBullet crawler simulator node (btac_ros).'
+
+
 def make(node, cfg):
-    """PyBullet crawler simulator node (btac_ros)."""
+    """Return the simulator node's shell on ``node``."""
     return SimulatorNode(node, cfg)
 
 
 def main(argv=None):
     from btac_ros.ros.runner import run_node
     argv = sys.argv if argv is None else argv
-    return run_node(argv, NAME, SIMULATOR_PARAMS, SimulatorConfig, make, 'simulator')
+    return run_node(argv, NAME, SIMULATOR_PARAMS, SimulatorConfig, make, 'simulator', SUMMARY)
 
 
 if __name__ == '__main__':

@@ -336,7 +336,7 @@ def table(rows, gait_last, hits, seeds):
 
 def plot(folder, rows, robots, algorithms, params, grid, gait_last, seeds):
     """Save sweep_<robot>.png: last-1000 distance against each parameter (mean +- SE)."""
-    from btac_ros.experiments.plotting import pyplot
+    from btac_ros.experiments.figures import pyplot
     plt = pyplot()
     means = cell_means(rows, seeds)
     panels = [GRID_SEP.join(name for name, _ in params) or 'base'] if grid or not params \

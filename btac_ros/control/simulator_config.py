@@ -5,10 +5,10 @@
 """
 from dataclasses import dataclass
 
+from btac_ros.control.contract import MODES
 from btac_ros.core.settings import check, is_finite_number, PAPER_TASK, param_table, setting
 from btac_ros.robots.models import model, ROBOTS
 
-MODES = ('lockstep', 'realtime')
 
 
 @dataclass(frozen=True)

@@ -2,28 +2,18 @@
 
 Each field is a ROS parameter (``param_table`` gives the node's table, its ``--help`` and
 ``config/servo_driver.yaml``). Validation raises ``ConfigError`` naming the parameter; a
-fault found while opening the hardware is a :class:`StartupError`, also one line.
+fault found while opening the hardware is a
+:class:`btac_ros.drivers.hardware.StartupError`, also one line.
 """
 from dataclasses import dataclass
 
-from btac_ros.core.settings import check, ConfigError, is_finite_number, setting
+from btac_ros.core.settings import check, is_finite_number, setting
 from btac_ros.drivers import pca9685
 
 HARDWARE = ('pca9685', 'mock')
 ENCODERS = ('gpio', 'serial', 'none')
 ON_TIMEOUT = ('hold', 'relax')
-MAX_JOINTS = pca9685.CHANNELS   # one board
-
-
-class StartupError(ConfigError):
-    """A hardware fault at start-up: ``str()`` is one line naming the parameter and cause."""
-
-    def __init__(self, name, problem):
-        super().__init__(name, problem)
-        self.args = (f'{name}: {problem}',)
-
-    def __str__(self):
-        return self.args[0]
+MAX_SERVOS = pca9685.CHANNELS   # one board
 
 
 def _is_int(x):
@@ -74,8 +64,8 @@ class ServoDriverConfig:
 
     def __post_init__(self):
         joints = self.joints if isinstance(self.joints, (list, tuple)) else None
-        check(joints is not None and 1 <= len(joints) <= MAX_JOINTS, 'joints',
-              f'must be a list of 1 to {MAX_JOINTS} joint names, got {self.joints!r}')
+        check(joints is not None and 1 <= len(joints) <= MAX_SERVOS, 'joints',
+              f'must be a list of 1 to {MAX_SERVOS} joint names, got {self.joints!r}')
         check(all(isinstance(j, str) and j for j in joints) and len(set(joints)) == len(joints),
               'joints', f'must be distinct non-empty names, got {list(joints)}')
         object.__setattr__(self, 'joints', tuple(joints))

@@ -9,9 +9,11 @@ the k-th distance message. Writes one PNG (default ``<BAG>.png``): distance (cm)
 step, as the paper's Fig. 14, and the histogram of the rewards.
 """
 import pathlib
+
+from btac_ros.control import contract
 from btac_ros.experiments.args import fail
 
-FLOAT64 = 'std_msgs/msg/Float64'
+FLOAT64 = contract.DISTANCE.type
 
 
 def add_arguments(parser):
@@ -29,8 +31,9 @@ def pick_topic(types, suffix, chosen=None):
         if types.get(chosen) != FLOAT64:
             raise ValueError(f'{chosen}: no {FLOAT64} topic of that name in the bag')
         return chosen
-    if types.get(f'/learner/{suffix}') == FLOAT64:
-        return f'/learner/{suffix}'
+    default = {'distance': contract.DISTANCE, 'reward': contract.REWARD}[suffix].absolute()
+    if types.get(default) == FLOAT64:
+        return default
     found = sorted(t for t, ty in types.items() if ty == FLOAT64 and t.endswith(f'/{suffix}'))
     if len(found) != 1:
         raise ValueError(f'expected one {FLOAT64} topic ending in /{suffix}, found '
@@ -56,7 +59,7 @@ def curve(bag, distance_topic=None, reward_topic=None):
 
 def draw(path, step, distance_cm, reward, title):
     """Write the two panels: learning curve and reward histogram."""
-    from btac_ros.experiments.plotting import pyplot
+    from btac_ros.experiments.figures import pyplot
     plt = pyplot()
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4))
     ax1.plot(step, distance_cm, lw=1.5)

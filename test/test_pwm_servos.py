@@ -7,8 +7,8 @@ import pytest
 import yaml
 
 from btac_ros.core.settings import ConfigError, from_values, param_table, param_yaml
-from btac_ros.drivers import servos as sv
-from btac_ros.drivers.config import ServoDriverConfig
+from btac_ros.drivers import pwm_servos as sv
+from btac_ros.control.driver_config import ServoDriverConfig
 from btac_ros.drivers.hardware import open_board
 from btac_ros.drivers.mock_bus import MockBus, read_log
 

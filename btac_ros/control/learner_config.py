@@ -11,18 +11,16 @@ import hashlib
 import json
 import math
 
+from btac_ros.control.contract import ENCODER_BITS, MAX_JOINTS, MODES
 from btac_ros.core import settings as paper
 from btac_ros.core.agents import ALGORITHMS, estimate_actor_mb, STATE_CODINGS, TREE_LAYOUTS
 from btac_ros.core.state_coding import AUTO_CODING, resolve_coding
 from btac_ros.core.settings import check, ConfigError, from_values, is_finite_number, \
     param_table, RobotSettings, setting
 
-__all__ = ['ConfigError', 'from_values', 'LEARNER_PARAMS', 'LearnerConfig', 'MAX_JOINTS']
+__all__ = ['ConfigError', 'from_values', 'LEARNER_PARAMS', 'LearnerConfig']
 
-MODES = ('lockstep', 'realtime')
 STATE_SOURCES = ('commanded', 'measured')
-ENCODER_BITS = (16, 32, 64)
-MAX_JOINTS = 32
 _ROBOT = paper.PAPER_ROBOT
 _TASK = paper.PAPER_TASK
 
@@ -118,6 +116,10 @@ class LearnerConfig:
     max_actor_mb: float = setting(1024.0, 'largest estimated actor memory (weights and '
                                           'traces) in MB; a larger layout is refused')
     max_steps: int = setting(0, 'stop after this many steps (0 = run until shut down)')
+    command_subscribers: int = setting(1, 'steps start once the command topic has this many '
+                                          'subscriptions (the driver; more with a recorder or '
+                                          'probe listening), so no first command is lost; 0 = '
+                                          'do not wait')
     steps_csv: str = setting('', "per-step log step,reward,distance_cm; '' = none")
     summary_path: str = setting('', "JSON summary (steps, latency, counters) at exit; '' = "
                                     'none')
@@ -144,6 +146,7 @@ class LearnerConfig:
         _int(self, 'seed', 0)
         _int(self, 'checkpoint_interval', 0)
         _int(self, 'max_steps', 0)
+        _int(self, 'command_subscribers', 0)
         check(is_finite_number(self.max_step_change) and self.max_step_change >= 0,
               'max_step_change',
               f'must be a finite number >= 0 (0 = off), got {self.max_step_change!r}')

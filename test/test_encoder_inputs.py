@@ -3,8 +3,9 @@ import pytest
 import serial
 from gpiozero.pins.mock import MockFactory
 
-from btac_ros.drivers import encoders
-from btac_ros.drivers.config import ServoDriverConfig, StartupError
+from btac_ros.drivers import encoder_inputs as encoders
+from btac_ros.control.driver_config import ServoDriverConfig
+from btac_ros.drivers.hardware import StartupError
 from btac_ros.drivers.hardware import open_encoder
 
 A, B = 17, 27

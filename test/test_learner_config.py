@@ -1,10 +1,10 @@
 """Learner and simulator configs: the paper's settings, N joints, one-line errors."""
 import pytest
 
-from btac_ros.control.config import (ConfigError, from_values, LEARNER_PARAMS, LearnerConfig,
-                                     LIVE_PARAMS)
+from btac_ros.control.learner_config import (ConfigError, from_values, LEARNER_PARAMS,
+                                             LearnerConfig, LIVE_PARAMS)
 from btac_ros.core.settings import PAPER_ROBOT
-from btac_ros.robots.config import SimulatorConfig
+from btac_ros.control.simulator_config import SimulatorConfig
 
 
 def test_rates_default_to_the_paper_sec5_values():

@@ -2,7 +2,7 @@
 
 This module parses and validates the options (reading the learner's parameter file if
 given) into a :class:`btac_ros.control.driver_checks.DriverCheckConfig`, then runs the rclpy
-probe :mod:`btac_ros.ros.check_driver` as a child process with them as JSON, inheriting
+probe :mod:`btac_ros.ros.check_driver_probe` as a child process with them as JSON, inheriting
 this process's environment, standard output and error. Exit status: the probe's (0 when no
 check fails, 1 when any fails), 2 for bad options. The contract is written out in
 docs/driver_contract.md.
@@ -13,12 +13,13 @@ import re
 import subprocess
 import sys
 
-from btac_ros.control.driver_checks import DriverCheckConfig, ENCODER_BITS, MAX_JOINTS
+from btac_ros.control.contract import ENCODER_BITS, MAX_JOINTS
+from btac_ros.control.driver_checks import DriverCheckConfig
 from btac_ros.experiments.args import name_list, nonnegative_float, positive_float
 
 DEFAULT_JOINTS = ('joint1', 'joint2')
 DEFAULT_MAX_PULSE_RATE = 2000.0   # pulses/s: 10 revolutions/s of the paper's 200-pulse wheel
-PROBE = 'btac_ros.ros.check_driver'
+PROBE = 'btac_ros.ros.check_driver_probe'
 PROG = 'btac check-driver'
 
 

@@ -1,8 +1,8 @@
 """The rclpy probe of ``btac check-driver``: listen, inspect the graph, optionally move.
 
-``btac check-driver`` (:mod:`btac_ros.experiments.check_driver`) parses and validates the
+``btac check-driver`` (:mod:`btac_ros.experiments.check_driver_cli`) parses and validates the
 options and starts this module as a child process with them as JSON:
-``python -m btac_ros.ros.check_driver --config-json '{...}'``. For a bounded time it listens
+``python -m btac_ros.ros.check_driver_probe --config-json '{...}'``. For a bounded time it listens
 to whatever publishes ``joint_states`` and ``wheel_encoder`` (relative names, in the
 namespace) with the learner's own subscription QoS, inspects the publishers and the
 ``forward_position_controller/commands`` subscribers through the ROS graph, and with
@@ -17,15 +17,11 @@ import argparse
 import sys
 import time
 
-from btac_ros.control import driver_checks as dc
+from btac_ros.control import contract as c, driver_checks as dc
 from btac_ros.ros.qos_checks import endpoint_check, learner_command_qos, learner_sensor_qos
 
-JOINT_STATES = 'joint_states'
-WHEEL_ENCODER = 'wheel_encoder'
-COMMANDS = 'forward_position_controller/commands'
-JOINT_STATE_TYPE = 'sensor_msgs/msg/JointState'
-ENCODER_TYPE = 'std_msgs/msg/Int32'
-COMMAND_TYPE = 'std_msgs/msg/Float64MultiArray'
+JOINT_STATES, WHEEL_ENCODER, COMMANDS = (c.JOINT_STATES.name, c.WHEEL_ENCODER.name,
+                                         c.COMMANDS.name)
 COMMAND_PERIOD = 0.05   # s between the commands of a move (20 Hz)
 
 
@@ -93,7 +89,7 @@ class Probe:
         self.spin_for(config.duration)
         end = time.monotonic()
         lockstep = ''
-        if self.node.get_publishers_info_by_topic('/clock'):
+        if self.node.get_publishers_info_by_topic(c.CLOCK.name):
             lockstep = ('; /clock is published: a lockstep simulator publishes only after a '
                         'command, check it in real-time mode')
         checks = [dc.rate_check('joint_states rate', self.joint_stats.stamps, start, end,
@@ -101,17 +97,17 @@ class Probe:
         checks += dc.joint_state_checks(self.joint_stats, config)
         checks.append(endpoint_check(
             'joint_states publishers', self.others(self._publishers(JOINT_STATES)),
-            JOINT_STATE_TYPE, False, learner_sensor_qos(), 'publisher'))
+            c.JOINT_STATES.type, False, learner_sensor_qos(), 'publisher'))
         checks.append(dc.rate_check('wheel_encoder rate', self.encoder_stats.stamps, start,
                                     end, config.min_rate, lockstep))
         checks.append(dc.encoder_check(self.encoder_stats, config))
         checks.append(endpoint_check(
             'wheel_encoder publishers', self.others(self._publishers(WHEEL_ENCODER)),
-            ENCODER_TYPE, False, learner_sensor_qos(), 'publisher', single=True))
+            c.WHEEL_ENCODER.type, False, learner_sensor_qos(), 'publisher', single=True))
         checks.append(endpoint_check(
             'commands subscribers', self.others(self._subscriptions(COMMANDS)),
-            COMMAND_TYPE, True, learner_command_qos(), 'subscriber',
-            ' (the driver must subscribe to forward_position_controller/commands)'))
+            c.COMMANDS.type, True, learner_command_qos(), 'subscriber',
+            f' (the driver must subscribe to {COMMANDS})'))
         checks.append(self.move_check(checks))
         return checks
 
@@ -171,7 +167,7 @@ def probe(config):
 def main(argv=None):
     """Run the probe with the options ``btac check-driver`` passes as JSON; print the table."""
     parser = argparse.ArgumentParser(
-        prog='python -m btac_ros.ros.check_driver',
+        prog='python -m btac_ros.ros.check_driver_probe',
         description='The probe of `btac check-driver` (run that instead).')
     parser.add_argument('--config-json', required=True, metavar='JSON',
                         help='the options, as DriverCheckConfig.to_json() writes them')

@@ -1,0 +1,74 @@
+"""The driver contract, once: every topic and service name, message type, QoS and width.
+
+Every node, the recorder, ``btac check-driver`` and the benchmarks take these names from
+here; ``test/test_contract.py`` fails when a topic string is typed in anywhere else.
+Relative names resolve in the node's namespace (a robot in ``/robot1`` has
+``/robot1/joint_states``); ``~/`` names are private to the node. QoS profiles are plain
+data here (ROS-free); :mod:`btac_ros.ros.qos` builds the rclpy profiles from them.
+See docs/driver_contract.md for what a driver must keep.
+"""
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Qos:
+    """A QoS profile as plain data: keep-last ``depth``, reliable or best effort, volatile."""
+
+    name: str
+    reliable: bool
+    depth: int
+
+
+# Sensor streams (rclpy's qos_profile_sensor_data): a best-effort reader matches reliable and
+# best-effort writers alike.
+SENSOR = Qos('sensor', reliable=False, depth=5)
+# Commands, the simulator's lockstep observations, services' companions: reliable, short.
+RELIABLE = Qos('reliable', reliable=True, depth=10)
+# A realtime learner's /clock reader: best effort (matches any clock), a few deep, since
+# each message may start a step.
+CLOCK_READER = Qos('clock reader', reliable=False, depth=10)
+# /diagnostics and the learner's per-step values: the ROS default profile.
+DEFAULT = Qos('default', reliable=True, depth=10)
+
+
+@dataclass(frozen=True)
+class Topic:
+    """One topic of the contract: name, interface type and its reader's QoS."""
+
+    name: str
+    type: str
+    qos: Qos
+
+    def absolute(self, node='learner'):
+        """Return the name as it resolves for ``node`` in the root namespace."""
+        if self.name.startswith('~/'):
+            return f'/{node}/{self.name[2:]}'
+        return self.name if self.name.startswith('/') else f'/{self.name}'
+
+
+JOINT_STATES = Topic('joint_states', 'sensor_msgs/msg/JointState', SENSOR)
+WHEEL_ENCODER = Topic('wheel_encoder', 'std_msgs/msg/Int32', SENSOR)
+COMMANDS = Topic('forward_position_controller/commands', 'std_msgs/msg/Float64MultiArray',
+                 RELIABLE)
+CLOCK = Topic('/clock', 'rosgraph_msgs/msg/Clock', CLOCK_READER)
+DIAGNOSTICS = Topic('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', DEFAULT)
+REWARD = Topic('~/reward', 'std_msgs/msg/Float64', DEFAULT)         # the learner's, per step
+DISTANCE = Topic('~/distance', 'std_msgs/msg/Float64', DEFAULT)     # metres since the start
+
+# The robot's side: what a driver (or the simulator) publishes and subscribes.
+SENSOR_TOPICS = (JOINT_STATES, WHEEL_ENCODER)
+LEARNER_TOPICS = (COMMANDS, REWARD, DISTANCE)
+
+# Services (std_srvs): the learner's, and the simulator's reset.
+SAVE_CHECKPOINT = '~/save_checkpoint'   # Trigger
+SET_LEARNING = '~/set_learning'         # SetBool: false pauses learning, the policy acts
+RESET = '~/reset'                       # Trigger: simulated time and encoder back to zero
+
+LEARNER_NODE = 'learner'
+SIMULATOR_NODE = 'simulator'
+
+# Clocks and sizes.
+MODES = ('lockstep', 'realtime')
+MAX_JOINTS = 32
+ENCODER_BITS = (16, 32, 64)   # counter widths a learner unwraps
+WHEEL_ENCODER_BITS = 32       # std_msgs/Int32: what a driver publishes

@@ -1,0 +1,377 @@
+"""The learner node's decisions, ROS-free: when to step, on which observation, what to send.
+
+:class:`LearnerLoop` takes decoded sensor data (names, positions, stamps, counts) and clock
+events from :mod:`btac_ros.ros.learner_node`, and answers through two callables it is given:
+``send(command, label)`` publishes a command, ``learned(reward, distance_m)`` the per-step
+values (called last in a step, after ``done`` is set). It holds the
+:class:`~btac_ros.control.controller.LearningController` and decides
+
+* lockstep: one step per new stamped observation (:mod:`btac_ros.control.lockstep`); the
+  last command is re-sent after ``resend_timeout`` s without an answer;
+* realtime: one step per control period k of ROS time (:mod:`btac_ros.control.clocking`),
+  on the newest sample at or before the period's start; a period with no usable data is
+  retried by the next sensor message or watch; while STALE the last command is held
+  (re-published once per period); data older than a period starts a fresh transition;
+* the watchdog's edges: STALE stops learning (realtime) or waits (lockstep);
+* live parameter changes, taken at the next step; checkpoints, step log and summary.
+
+Nothing is sent before ``ready`` (the node sets it once the command topic has the
+subscriptions it waits for), so the first commands are not lost.
+"""
+import array
+import dataclasses
+import json
+import os
+import pathlib
+import time
+
+from btac_ros.control import inputs
+from btac_ros.control.checkpoint import load_checkpoint, remove_stale_temporaries, \
+    save_checkpoint
+from btac_ros.control.clocking import NS, PeriodClock, SampleHold, SimClock
+from btac_ros.control.controller import LearningController
+from btac_ros.control.learner_config import LIVE_PARAMS
+from btac_ros.control.lockstep import make_tag, ObservationPairer, split_wheel_count
+from btac_ros.control.run_stats import percentiles_ms, RunStats
+from btac_ros.control.status import Counters, Status, Throttle
+from btac_ros.control.step_log import StepLog
+from btac_ros.control.watchdog import OK, STALE, Watchdog
+from btac_ros.core.settings import ConfigError
+
+THROTTLE = 5.0  # s between repeated log lines of one kind
+PERIOD_PREFIX = 'period:'  # realtime commands' layout label: period index k
+COUNTERS = (inputs.EMPTY, inputs.WRONG_LENGTH, inputs.DUPLICATE_JOINT, inputs.MISSING_JOINT,
+            inputs.UNKNOWN_JOINTS, inputs.NON_FINITE, inputs.OUT_OF_LIMITS, 'encoder_jump',
+            'time_backwards', 'duplicate_joint_states', 'resent_commands', 'stale_events',
+            'checkpoint_errors', 'old_observations', 'held_periods', 'parameter_changes')
+
+
+class LearnerLoop:
+    """One learner's state between messages; every method is called from one thread.
+
+    ``log`` has ``info(text)``, ``warning(text)`` and ``error(text)``; ``send(command,
+    label)`` publishes a command (a float64 ``array.array``); ``learned(reward, distance)``
+    is called after each learning step; ``changed()`` after a watchdog edge.
+    """
+
+    def __init__(self, cfg, *, send, learned, log, changed=lambda: None):
+        self.cfg = cfg
+        self.send, self.learned, self.log, self.changed = send, learned, log, changed
+        self.realtime = cfg.mode == 'realtime'
+        self.ctl = LearningController(cfg)
+        self.counters = Counters(COUNTERS)
+        self.throttle = Throttle(THROTTLE)
+        self.watchdog = Watchdog(cfg.stale_timeout)
+        self.pairer = ObservationPairer()
+        self.period = PeriodClock(cfg.control_period)
+        self.hold = SampleHold()
+        self.sim_clock = SimClock()  # sim time from /clock and sensor stamps
+        self.stats = RunStats(len(cfg.joints))
+        self.ready = False  # set by the node once the command topic has matched
+        self.done = False
+        self.last_checkpoint_step = None
+        self.pending_cfg = None  # live parameter changes, taken at the next step
+        self.retry = False  # a due period found no usable data: sensors may trigger it
+        self.last_obs_stamp = None
+        self.command = None  # the last command sent (array.array) and its label
+        self.label = ''
+        self.command_sent_at = None
+        self.step_log = None
+        self.resume_note = self._load_checkpoint()
+        if cfg.steps_csv:
+            self.step_log = StepLog(cfg.steps_csv, self.ctl.step_count)
+
+    # -- checkpoints ---------------------------------------------------------------------
+    def _load_checkpoint(self):
+        """Resume from ``checkpoint_path`` if it exists; return the log line or None."""
+        path = self.cfg.checkpoint_path
+        if path and remove_stale_temporaries(path):
+            self.log.warning(f'removed the temporary file of an interrupted write of {path}')
+        if not path or not os.path.exists(path):
+            return None
+        ckpt = load_checkpoint(path, config_hash=self.cfg.learner_hash(),
+                               shapes=self.ctl.param_shapes())
+        self.ctl.restore(ckpt)
+        self.last_checkpoint_step = self.ctl.step_count
+        differ = {k: v for k, v in ckpt.get('live', {}).items()
+                  if k in LIVE_PARAMS and v != getattr(self.cfg, k)}
+        note = f' (it was saved with {differ}; the parameters given now apply)' if differ else ''
+        return f'resumed from {path} at step {self.ctl.step_count}{note}'
+
+    def save(self):
+        """Write the checkpoint now (if a path is set); return (ok, message)."""
+        if not self.cfg.checkpoint_path:
+            return False, 'checkpoint_path is not set'
+        if self.step_log is not None:
+            self.step_log.flush()  # the step log on disk covers every checkpointed step
+        live = {k: getattr(self.cfg, k) for k in LIVE_PARAMS}
+        try:
+            save_checkpoint(self.cfg.checkpoint_path, **self.ctl.checkpoint(), live=live)
+        except OSError as exc:
+            self.counters.add('checkpoint_errors')
+            if self.throttle.due('checkpoint'):
+                self.log.error(f'checkpoint not written: {exc}')
+            return False, str(exc)
+        self.last_checkpoint_step = self.ctl.step_count
+        return True, f'step {self.ctl.step_count} -> {self.cfg.checkpoint_path}'
+
+    # -- parameters ----------------------------------------------------------------------
+    def propose(self, changes):
+        """Validate live parameter ``changes`` ({name: value}); return (ok, reason).
+
+        Accepted changes take effect at the next step. Integers for float fields are taken.
+        """
+        base = self.pending_cfg or self.cfg
+        changes = {k: float(v) if isinstance(getattr(base, k), float)
+                   and isinstance(v, int) and not isinstance(v, bool) else v
+                   for k, v in changes.items() if k in LIVE_PARAMS}
+        if not changes:
+            return True, ''
+        try:
+            self.pending_cfg = dataclasses.replace(base, **changes)
+        except (ConfigError, TypeError) as exc:
+            return False, str(exc)
+        return True, ''
+
+    def _apply_pending(self):
+        new, self.pending_cfg = self.pending_cfg, None
+        changed = {k: getattr(new, k) for k in LIVE_PARAMS
+                   if getattr(new, k) != getattr(self.cfg, k)}
+        self.cfg = new
+        self.ctl.apply_live(new)
+        self.watchdog.timeout = new.stale_timeout
+        self.counters.add('parameter_changes')
+        self.log.info(f'live parameters from step {self.ctl.step_count + 1}: {changed}')
+
+    # -- sensors -------------------------------------------------------------------------
+    def bad(self, problem, what):
+        """Count a skipped message of ``what`` and log it (throttled)."""
+        self.counters.add(problem)
+        if self.throttle.due('bad input'):
+            totals = {k: v for k, v in self.counters.items() if v}
+            self.log.warning(f'{what}: {problem}, message skipped (at most one line per '
+                             f'{THROTTLE:g} s; counts so far: {totals})')
+
+    def joint_state(self, t0, stamp, names, positions):
+        """Take a joint state received at wall time ``t0`` (s), stamped ``stamp`` (ns)."""
+        cfg = self.cfg
+        count = None
+        if not self.realtime:
+            # The lockstep simulator's encoder count of this observation (control.lockstep).
+            try:
+                names, positions, count = split_wheel_count(names, positions)
+            except ValueError:
+                self.bad(inputs.NON_FINITE, 'joint_states')
+                return
+        angles, problem = inputs.joint_angles(names, positions, cfg.joints, cfg.joint_low,
+                                              cfg.joint_high, cfg.angle_tolerance)
+        if problem == inputs.UNKNOWN_JOINTS:
+            self.counters.add(problem)
+        elif problem is not None:
+            self.bad(problem, 'joint_states')
+            return
+        self.watchdog.feed('joint_states', t0)
+        if self.realtime:
+            kind = self.hold.joint_state(stamp, angles)
+            if kind == SampleHold.DUPLICATE:
+                self.counters.add('duplicate_joint_states')
+            elif kind == SampleHold.BACKWARDS:
+                self._time_backwards()
+            return
+        if self.pairer.on_joint_state(stamp, angles, count) == ObservationPairer.DUPLICATE:
+            self.counters.add('duplicate_joint_states')
+            return
+        self.lockstep_step(t0)
+
+    def encoder(self, t0, count, sim_time):
+        """Take an encoder reading at wall time ``t0``; ``sim_time``: the learner is on /clock."""
+        self.watchdog.feed('wheel_encoder', t0)
+        if self.realtime:
+            self.hold.encoder(count)
+            self.sensor_tick(t0, sim_time)
+            return
+        self.pairer.on_encoder(count)
+        self.lockstep_step(t0)
+
+    def _time_backwards(self):
+        self.counters.add('time_backwards')
+        if self.throttle.due('time backwards'):
+            self.log.warning('sensor time went backwards (reset?): fresh transition')
+        self.ctl.interrupt()
+
+    # -- lockstep ------------------------------------------------------------------------
+    def lockstep_step(self, t0):
+        """Step on a complete new observation, if there is one and the loop is ready."""
+        if not self.ready:
+            return  # the observation waits in the pairer (or comes again)
+        obs = self.pairer.pop()
+        if obs is None:
+            return
+        stamp, angles, count, restarted = obs
+        if restarted:
+            self._time_backwards()
+        self._step(angles, count, t0, make_tag(stamp))
+
+    # -- realtime: one step per control period -------------------------------------------
+    def clock(self, t0, clock_ns):
+        """Take a /clock message (realtime under sim time)."""
+        self.tick(t0, self.sim_clock.clock(clock_ns))
+
+    def sensor_tick(self, t0, sim_time, wall_ns=None):
+        """Step a due period from a sensor message (sim time, or after no data was there)."""
+        if sim_time:
+            # The newest stamp is sim time too: it stands in for a lost or late /clock.
+            stamp = self.hold.newest_stamp
+            if stamp is not None:
+                self.tick(t0, self.sim_clock.stamp(stamp))
+        elif self.retry:
+            self.tick(t0, time.time_ns() if wall_ns is None else wall_ns)
+
+    def tick(self, t0, t):
+        """Step period k = floor(t / control_period) of ROS time ``t`` (ns) once."""
+        if not self.ready:
+            return
+        k = self.period.due(t)
+        if k is None:
+            return
+        label = f'{PERIOD_PREFIX}{k}'
+        state = self.watch_state(t0)
+        obs = self.hold.sample(t) if state == OK else None
+        if obs is None:
+            self.retry = True
+            if state == STALE and self.command is not None:
+                self.counters.add('held_periods')
+                self.send(self.command, label)  # hold the last command
+                self.period.done(k)
+            return
+        self.retry = False
+        stamp, angles, count, age = obs
+        if age > self.period.period_ns or stamp == self.last_obs_stamp:
+            # No new data for a whole period: no TD update across the gap.
+            self.counters.add('old_observations')
+            self.ctl.interrupt()
+        self.last_obs_stamp = stamp
+        self.stats.observation_age(age / NS)
+        self.period.done(k)
+        self._step(angles, count, t0, label)
+
+    # -- one step ------------------------------------------------------------------------
+    def _step(self, angles, count, t0, label):
+        if self.pending_cfg is not None:
+            self._apply_pending()
+        ctl = self.ctl
+        jumps = ctl.encoder.jumps
+        command, reward, _ = ctl.act(count, angles)
+        if ctl.encoder.jumps != jumps:
+            self.bad('encoder_jump', 'wheel_encoder')
+        self.command, self.label = array.array('d', command.tolist()), label
+        self.send(self.command, label)
+        now = time.monotonic()
+        self.stats.command(t0, now, command)
+        self.command_sent_at = now
+        if reward is None:
+            return
+        self.stats.learning_step(now)
+        step = ctl.step_count
+        distance = ctl.distance_m
+        if self.step_log is not None:
+            self.step_log.write(step, reward, distance)
+        interval = self.cfg.checkpoint_interval
+        if interval and step % interval == 0:
+            self.save()
+        if self.cfg.max_steps and step >= self.cfg.max_steps:
+            self.done = True
+        self.learned(reward, distance)
+
+    # -- wall-clock watch ----------------------------------------------------------------
+    def watch_state(self, now):
+        """Check the sensor watchdog; act on and log each change of state; return the state.
+
+        The only caller of ``Watchdog.check``, so no change of state goes unlogged.
+        """
+        state, changed = self.watchdog.check(now)
+        if changed and state == STALE:
+            self.counters.add('stale_events')
+            stale = ', '.join(self.watchdog.stale_streams(now))
+            if self.realtime:
+                self.log.warning(f'STALE: no {stale} for {self.cfg.stale_timeout} s; holding '
+                                 'the last command, learning stopped')
+                self.ctl.interrupt()
+            else:
+                # Lockstep: the simulation waits for the command too, so the transition in
+                # progress stays valid (a restarted simulator shows as time going back).
+                self.log.warning(f'STALE: no {stale} for {self.cfg.stale_timeout} s; '
+                                 're-sending the last command, the transition waits')
+            self.changed()
+        elif changed and state == OK:
+            if not self.watchdog.stale_events:
+                self.log.info('sensors OK')
+            else:
+                self.log.info('sensors back: fresh transition' if self.realtime
+                              else 'sensors back: the transition goes on (lockstep)')
+            self.changed()
+        return state
+
+    def watch(self, now, sim_time):
+        """Run the wall-clock watch (every few tens of ms): watchdog, retries, re-sends."""
+        state = self.watch_state(now)
+        if self.retry and state == OK and self.realtime:
+            self.sensor_tick(now, sim_time)  # data back after a hold: step the current period
+        if (not self.realtime and self.command_sent_at is not None
+                and now - self.command_sent_at > self.cfg.resend_timeout):
+            # No observation answered the last command: send it again. The tag makes this
+            # idempotent at the simulator (see btac_ros.control.lockstep).
+            self.counters.add('resent_commands')
+            self.send(self.command, self.label)
+            self.command_sent_at = now
+
+    # -- reports -------------------------------------------------------------------------
+    def status(self):
+        """Return the learner's :class:`~btac_ros.control.status.Status` for /diagnostics."""
+        state = self.watchdog.state
+        if state == STALE:
+            level, message = 'STALE', 'sensors stale: holding the last command'
+        elif self.counters.take_new():
+            level, message = 'WARN', 'bad or unusual input in the last period (see counters)'
+        elif not self.ready:
+            level, message = 'OK', 'waiting for the command topic to match'
+        else:
+            level, message = 'OK', 'waiting for sensors' if state != OK else 'learning' \
+                if self.ctl.learning else 'paused'
+        recent = percentiles_ms(self.stats.interval[-1000:])
+        values = {'state': state, 'learning': self.ctl.learning, 'step': self.ctl.step_count,
+                  'joints': len(self.cfg.joints), 'distance_m': f'{self.ctl.distance_m:.4f}',
+                  'fresh_transitions': self.ctl.fresh_starts,
+                  'limited_commands': self.ctl.safety.limited,
+                  'periods_stepped': self.period.done_periods,
+                  'missed_periods': self.period.missed,
+                  **{f'interval_{k}_ms': '' if recent[k] is None else f'{recent[k]:.2f}'
+                     for k in ('p50', 'p99', 'max')},
+                  **self.counters}
+        if self.ctl.command is not None:
+            values.update({f'command/{j}': f'{c:.4f}'
+                           for j, c in zip(self.cfg.joints, self.ctl.command)})
+        return Status(level, message, values)
+
+    def summary(self):
+        """Return a dict of what the run did: steps, timing percentiles (ms), counters."""
+        return {'steps': self.ctl.step_count, 'joints': list(self.cfg.joints),
+                'distance_m': self.ctl.distance_m, **self.stats.summary(),
+                'periods': {'stepped': self.period.done_periods,
+                            'missed': self.period.missed, 'restarts': self.period.restarts},
+                'parameters_finite': bool(self.ctl.parameters_finite()),
+                'fresh_transitions': self.ctl.fresh_starts, 'counters': dict(self.counters)}
+
+    def close(self):
+        """Save the checkpoint, flush the step log, write the summary."""
+        if self.cfg.checkpoint_path and self.last_checkpoint_step != self.ctl.step_count:
+            self.save()
+        if self.step_log is not None:
+            self.step_log.close()
+            self.step_log = None
+        if self.cfg.summary_path:
+            path = pathlib.Path(self.cfg.summary_path)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            tmp = path.with_suffix('.tmp')
+            tmp.write_text(json.dumps(self.summary(), indent=1))
+            os.replace(tmp, path)

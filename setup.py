@@ -27,9 +27,11 @@ setup(
         'pybullet>=3.2.6,<3.3',
         'PyYAML>=6.0,<7',
         # rosbag2 (format 9, MCAP) writer and reader in pure Python: `btac record` and
-        # `btac plot` work on installs without `ros2 bag`. Pinned to the minor release:
-        # btac_ros.control.bag sets the MCAP writer's chunking through its internals.
-        'rosbags>=0.11.9,<0.12',
+        # `btac plot` work on installs without `ros2 bag`. Only its public API is used.
+        'rosbags>=0.11.9,<1',
+        # The recorder's crash-safe journal (chunk size, flush) and the reading of a bag cut
+        # by a kill: the MCAP format's own reference library, in pure Python.
+        'mcap>=1.6,<2',
         # The servo_driver node (btac_ros.drivers): the PCA9685 over I2C, the wheel encoder on
         # GPIO or a serial line. Small and pure Python, so the mock mode runs in CI too.
         'smbus2>=0.5,<0.7',

@@ -23,3 +23,10 @@ def sims():
     yield made
     for sim in made.values():
         sim.close()
+
+
+@pytest.fixture
+def namespaces_must_work():
+    """Fail: as root the two-host tests must run, yet network namespaces cannot be made."""
+    from btac_ros.experiments import hosts
+    pytest.fail(f'running as root, but network namespaces do not work: {hosts.unavailable()}')

@@ -130,3 +130,17 @@ class InProcess:
         for node in self.nodes:
             node.destroy_node()
         self.context.try_shutdown()
+
+
+def needs_namespaces(reason):
+    """Return the pytest marks of a test module that needs network namespaces.
+
+    ``reason``: why they cannot be made here, or None. Without root the module is skipped
+    with the reason; as root (as CI runs) it must run, so each test fails with the reason.
+    """
+    import pytest
+    if reason is None:
+        return []
+    if os.geteuid() == 0:
+        return [pytest.mark.usefixtures('namespaces_must_work')]
+    return [pytest.mark.skip(reason=f'no network namespaces (not root): {reason}')]

@@ -212,9 +212,10 @@ def test_bad_input():
         ac.step(0.0, [1.0, np.nan, 0.0])
     with pytest.raises(ValueError, match='reward'):
         ac.step(np.nan, np.ones(3))
-    # Rejected input changed nothing: the episode goes on.
-    assert not ac.policy.theta.any()
-    assert ac.step(0.0, np.ones(3)) is not None
+    # Rejected input changed nothing: the episode goes on, and learns from the next step.
+    assert not ac.policy.theta.any() and not ac.critic.w.any()
+    assert ac.step(1.0, np.ones(3)) in range(4)
+    np.testing.assert_allclose(ac.critic.w, ac.critic.alpha_v * 1.0 * np.ones(3))
 
 
 def test_btac_improves_on_puddle_world():

@@ -20,3 +20,17 @@ def test_help_lists_commands():
     assert result.returncode == 0
     for name in ('puddle', 'robot', 'graph', 'check-driver'):
         assert name in result.stdout
+
+
+def test_help_works_under_python_OO():
+    """``python -OO`` drops docstrings: every --help must be built from plain strings."""
+    runs = [['-m', 'btac_ros.cli', '--help']]
+    runs += [['-m', 'btac_ros.cli', name, '--help']
+             for name in ('puddle', 'robot', 'sweep', 'graph', 'check-driver', 'record', 'plot')]
+    runs += [['-m', f'btac_ros.ros.{node}', '--help']
+             for node in ('learner_node', 'simulator_node', 'servo_driver_node', 'recorder_node')]
+    for argv in runs:
+        result = subprocess.run([sys.executable, '-OO', *argv], capture_output=True,
+                                text=True, timeout=60)
+        assert result.returncode == 0 and result.stdout.startswith('usage: '), \
+            (argv, result.stderr[-500:])

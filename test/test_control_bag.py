@@ -1,4 +1,7 @@
 """The bag writer without ROS: format, chunk policy, QoS, bounded queue, recovery of a cut bag."""
+import contextlib
+import io
+import struct
 import threading
 import time
 
@@ -69,27 +72,39 @@ def test_chunks_are_written_when_full_and_when_old(tmp_path):
     writer.close()
 
 
-def complete_chunk_messages(mcap, cut):
-    """Return how many messages lie in the chunks that end before byte ``cut`` (rosbags)."""
-    from rosbags.rosbag2.storage_mcap import McapReader
-    reader = McapReader(mcap)
-    reader.open()
-    try:
-        return sum(sum(c.channel_count.values()) for c in reader.chunks
-                   if c.chunk_start_offset + c.chunk_length <= cut)
-    finally:
-        reader.close()
+def complete_chunk_messages(journal, cut):
+    """Return how many messages lie in the journal's chunks that end before byte ``cut``.
+
+    The chunk ends come from walking the records' 9-byte headers by hand; the messages per
+    chunk from the mcap package's reader.
+    """
+    from mcap.exceptions import EndOfFile
+    from mcap.records import Chunk, Message
+    from mcap.stream_reader import breakup_chunk, StreamReader
+    ends, pos = [], 8
+    while pos + 9 <= len(journal):
+        (size,) = struct.unpack_from('<Q', journal, pos + 1)
+        if journal[pos] == 0x06:
+            ends.append(pos + 9 + size)
+        pos += 9 + size
+    chunks = []
+    with contextlib.suppress(EndOfFile):  # an open journal has no footer yet
+        for record in StreamReader(io.BytesIO(journal), emit_chunks=True).records:
+            if isinstance(record, Chunk):
+                chunks.append(record)
+    assert len(chunks) == len(ends) > 3
+    return sum(isinstance(r, Message) for c, end in zip(chunks, ends) if end <= cut
+               for r in breakup_chunk(c))
 
 
 @pytest.mark.parametrize('cut_at', [0.05, 0.3, 0.55, 0.8])
 def test_recover_keeps_every_complete_chunk(tmp_path, cut_at):
-    write_bag(tmp_path / 'full', 1000).close()
-    full = tmp_path / 'full' / 'full.mcap'
-    data = full.read_bytes()
+    writer = write_bag(tmp_path / 'full', 1000)    # killed: the journal, never closed
+    journal = writer.mcap_path.read_bytes()
     cut = tmp_path / 'cut'
     cut.mkdir()
-    (cut / 'cut.mcap').write_bytes(data[:int(len(data) * cut_at)])
-    expected = complete_chunk_messages(full, int(len(data) * cut_at))
+    (cut / 'cut.mcap').write_bytes(journal[:int(len(journal) * cut_at)])
+    expected = complete_chunk_messages(journal, int(len(journal) * cut_at))
     assert 0 < expected < 1000
     counts = bag.recover(cut)
     # Every message of every complete chunk, in order; nothing of the chunk cut short.
@@ -100,6 +115,13 @@ def test_recover_keeps_every_complete_chunk(tmp_path, cut_at):
     assert info['version'] == 9 and info['message_count'] == expected
     qos = info['topics_with_message_count'][0]['topic_metadata']['offered_qos_profiles']
     assert qos[0]['reliability'] == 'reliable'
+
+
+def test_a_file_that_is_not_mcap_is_refused(tmp_path):
+    (tmp_path / 'b').mkdir()
+    (tmp_path / 'b' / 'b.mcap').write_bytes(b'not a bag at all')
+    with pytest.raises(ValueError, match='not an MCAP file'):
+        bag.recover(tmp_path / 'b')
 
 
 def test_recover_refuses_a_closed_bag(tmp_path):

@@ -6,6 +6,7 @@ from btac_ros.control.checkpoint import load_checkpoint, save_checkpoint
 from btac_ros.control.learner_config import LearnerConfig
 from btac_ros.control.controller import LearningController
 from btac_ros.core.actor_critic import ActorCritic
+from btac_ros.core.node_store import SparseNodeStore
 from btac_ros.core.tile_coding import TileCoder
 from btac_ros.core.tree_policy import BinaryTreePolicy
 from btac_ros.core.agents import make_agent, make_coder, state_point
@@ -177,7 +178,7 @@ def test_checkpoint_restore_resumes_parameters_rng_and_step(tmp_path):
 def test_an_eight_joint_sparse_learner_resumes_from_its_checkpoint(tmp_path):
     cfg = n_joint_config((8,) * 8, seed=3)
     ctl = LearningController(cfg)
-    assert ctl.agent.store is not None  # the implicit tree with the sparse store
+    assert isinstance(ctl.agent.store, SparseNodeStore)  # the implicit tree, sparse store
     fake_world(ctl, 60)
     save_checkpoint(tmp_path / 'c.npz', **ctl.checkpoint())
     twin = LearningController(cfg)

@@ -15,11 +15,12 @@ from btac_ros.experiments import graph
 from ros_helpers import child_env, Children, fresh_domain, InProcess, node_argv, wait_for
 
 pytestmark = pytest.mark.timeout(120)
-STEPS = 250
+STEPS = 2000
+SEED = 0
 
 
-def run(out):
-    code, _ = graph.run_graph('a', STEPS, 7, out, progress=False, domain_id=fresh_domain())
+def run(out, steps=STEPS):
+    code, _ = graph.run_graph('a', steps, SEED, out, progress=False, domain_id=fresh_domain())
     assert code == 0, (out / 'learner.log').read_text()
     return graph.read_steps(out / 'steps.csv'), json.loads((out / 'summary.json').read_text())
 
@@ -35,11 +36,13 @@ def test_end_to_end_learns_within_limits_and_is_deterministic(tmp_path):
     ckpt = load_checkpoint(tmp_path / 'one' / 'checkpoint.npz', config_hash=cfg.learner_hash(),
                            shapes=LearningController(cfg).param_shapes())
     assert ckpt['step'] == STEPS
-    assert np.any(ckpt['params']['theta'] != 0) and np.any(ckpt['params']['w'] != 0)
     assert distance[-1] == pytest.approx(info['distance_m'] * 100, abs=1e-3)
-    # The same seed again: the identical reward sequence.
-    (_, reward2, _), _ = run(tmp_path / 'two')
-    np.testing.assert_array_equal(reward, reward2)
+    # It learns to crawl: the second 1000 steps go more than twice as far as the first.
+    first, second = distance[999], distance[-1] - distance[999]
+    assert second > 2 * max(first, 0.0) and second > 100.0, (first, second)
+    # The same seed again: the identical reward sequence (its first 250 steps).
+    (_, reward2, _), _ = run(tmp_path / 'two', 250)
+    np.testing.assert_array_equal(reward[:250], reward2)
 
 
 def test_realtime_mode_steps_on_the_control_period(tmp_path):

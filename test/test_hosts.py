@@ -8,9 +8,10 @@ import sys
 import pytest
 
 from btac_ros.experiments import hosts
+from ros_helpers import needs_namespaces
 
 REASON = hosts.unavailable()
-pytestmark = [pytest.mark.skipif(REASON is not None, reason=f'no network namespaces: {REASON}'),
+pytestmark = [*needs_namespaces(REASON),
               pytest.mark.timeout(60)]
 
 

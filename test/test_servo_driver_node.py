@@ -245,8 +245,9 @@ def test_learner_and_check_driver_against_the_mock_driver(graph, tmp_path):
     seen = len(read_log(log))
 
     steps = 15
+    # The learner steps once both the driver and the probe subscribe to its commands.
     learner = kids.start('learner', node_argv('learner_node', mode='realtime',
-                                              max_steps=steps, seed=3))
+                                              max_steps=steps, seed=3, command_subscribers=2))
     wait_for(lambda: learner.poll() is not None, 60, probe.g.spin, 'the learner to finish')
     assert learner.returncode == 0, kids.log('learner')
     # Under load the driver may still be writing the last commands.
@@ -257,10 +258,9 @@ def test_learner_and_check_driver_against_the_mock_driver(graph, tmp_path):
     writes = [tuple(rows[i:i + 8]) for i in range(0, len(rows), 8)]
     assert len(rows) % 8 == 0 and len(writes) >= steps - 1, writes
     # Each command is one write of both joints' LEDn registers, in the learner's order.
-    # Discovery is not symmetric: the first commands may go out before the driver's or the
-    # probe's subscription has matched the learner's publisher, and the last as the learner
-    # shuts down (a reliable writer that is gone cannot resend). So each command the probe
-    # saw, but its first and last, must be among the writes, in order.
+    # The last command may be lost as the learner shuts down (a reliable writer that is gone
+    # cannot resend). So each command the probe saw, but its first and last, must be among
+    # the writes, in order.
     assert len(probe.commands) >= 5, probe.commands       # not a vacuous check
     i = 0
     for command in probe.commands[1:-1]:

@@ -95,7 +95,7 @@ def test_bad_commands_are_counted_and_skipped(graph):
         wait_for(lambda: g.sim.counters[counter] == n, 10, g.spin, counter)
     g.spin_for(0.1)
     assert g.sim.steps == 0 and g.sim.sim.sim_time == 0.0
-    g.sim._publish_diagnostics()
+    g.sim.diagnostics.publish()
 
     def values():
         return {kv.key: kv.value for kv in g.diags[-1].status[0].values} if g.diags else {}

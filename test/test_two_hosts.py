@@ -5,11 +5,11 @@ import numpy as np
 import pytest
 
 from btac_ros.experiments import graph, hosts
-from ros_helpers import fresh_domain
+from ros_helpers import fresh_domain, needs_namespaces
 
 REASON = hosts.unavailable()
 NETEM = hosts.netem_unavailable()
-pytestmark = [pytest.mark.skipif(REASON is not None, reason=f'no network namespaces: {REASON}'),
+pytestmark = [*needs_namespaces(REASON),
               pytest.mark.timeout(180)]
 STEPS = 200
 SEED = 11

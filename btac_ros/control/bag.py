@@ -2,19 +2,22 @@
 
 The recorder node (:mod:`btac_ros.ros.recorder_node`) hands serialized (CDR) messages to a
 :class:`Recording`: a bounded queue and one writer thread, so a slow disk never stalls the
-ROS callbacks (a full queue drops the message and counts it). The bag is written with the
-``rosbags`` library: ``metadata.yaml`` and ``<name>.mcap``, each topic with its type, its
-message definition and hash, and the publishers' offered QoS profiles, so ``ros2 bag
-info``/``play``, Foxglove and the rosbags reader open it.
+ROS callbacks (a full queue drops the message and counts it). The journal is written with
+the ``mcap`` package and the bag with ``rosbags``' public writer: ``metadata.yaml`` and
+``<name>.mcap``, each topic with its type, its message definition and hash, and the
+publishers' offered QoS profiles, so ``ros2 bag info``/``play``, Foxglove and the rosbags
+reader open it.
 
-Crash safety. Messages collect in an MCAP chunk that goes to disk (and the file is flushed
-to the operating system) when it holds ``chunk_bytes`` or its first message is
-``flush_interval`` s old. After a kill -9 the ``.mcap`` is therefore complete up to its last
-chunk (at most ``flush_interval`` s of messages are lost) but has no summary, footer or
-``metadata.yaml``; :func:`recover` keeps every complete chunk and rewrites the bag whole.
+Crash safety. While recording, ``<name>.mcap`` is a journal: messages collect in an MCAP
+chunk that goes to disk (and the file is flushed to the operating system) when it holds
+``chunk_bytes`` or its first message is ``flush_interval`` s old. After a kill -9 the
+journal is therefore complete up to its last chunk (at most ``flush_interval`` s of messages
+are lost) but has no summary and there is no ``metadata.yaml``; :func:`recover` keeps every
+complete chunk and writes the bag, as closing does.
 """
 import collections
 from dataclasses import dataclass
+import json
 import os
 import pathlib
 import shutil
@@ -36,7 +39,6 @@ DEFAULT_TOPICS = {t.absolute(): (t.type, reliable) for t, reliable in (
     (contract.REWARD, True), (contract.DISTANCE, True))}
 CHUNK_BYTES = 256 * 1024
 FLUSH_INTERVAL = 0.5  # s
-MCAP_MAGIC = b'\x89MCAP0\r\n'
 
 
 @dataclass(frozen=True)
@@ -56,6 +58,8 @@ class RecorderConfig:
                                                     'a kill -9 loses)')
     discovery_period: float = setting(0.5, 'wall-clock s between looks at the ROS graph for '
                                            'the types of topics not recorded by default')
+    status_path: str = setting('', "JSON file the recorder keeps up to date: topics subscribed, "
+                                   "matched to a publisher and received ('' = none)")
     nice: int = setting(10, 'niceness added to the recorder process (0-19): where the CPU is '
                             'short it yields to the learner and the driver, and catches up '
                             'from its queue')
@@ -63,6 +67,7 @@ class RecorderConfig:
     def __post_init__(self):
         check(isinstance(self.out, str) and self.out, 'out', 'must name the bag folder')
         check(not os.path.exists(self.out), 'out', f'{self.out!r} exists already')
+        check(isinstance(self.status_path, str), 'status_path', 'must be a string')
         topics = tuple(self.topics or ())
         check(all(isinstance(t, str) and t.strip('/') for t in topics), 'topics',
               f'must be topic names, got {list(topics)!r}')
@@ -78,6 +83,46 @@ class RecorderConfig:
             value = getattr(self, name)
             check(is_finite_number(value) and value > 0, name,
                   f'must be a finite number > 0, got {value!r}')
+
+
+class RecorderStatus:
+    """The recorder's readiness as a JSON file, rewritten whole (atomically) on each change.
+
+    ``subscribed``, ``matched`` (a publisher matched) and ``received`` (a first message in
+    the bag) list topics; ``btac record`` and ``btac graph --bag`` wait on it. The file
+    first appears at :meth:`start`, once the recorder's default subscriptions exist.
+    """
+
+    def __init__(self, path):
+        self.path = pathlib.Path(path) if path else None
+        self.topics = {'subscribed': [], 'matched': [], 'received': []}
+        self.started = False
+
+    def add(self, kind, topic):
+        """Record that ``topic`` is now ``kind`` (subscribed, matched or received)."""
+        if topic not in self.topics[kind]:
+            self.topics[kind].append(topic)
+            self.write()
+
+    def start(self):
+        """Write the file for the first time: the recorder is ready."""
+        self.started = True
+        self.write()
+
+    def write(self):
+        if self.path is None or not self.started:
+            return
+        tmp = self.path.with_name(self.path.name + '.tmp')
+        tmp.write_text(json.dumps({**self.topics, 'pid': os.getpid()}))
+        os.replace(tmp, self.path)
+
+
+def read_status(path):
+    """Return the status dict of a :class:`RecorderStatus` file, or None before it exists."""
+    try:
+        return json.loads(pathlib.Path(path).read_text())
+    except FileNotFoundError:
+        return None
 
 
 def qos_profile(history, depth, reliability, durability, deadline_ns, lifespan_ns,
@@ -127,45 +172,41 @@ def known_type(msgtype):
     return msgtype in _store().types
 
 
-def _chunked_writer_class(chunk_bytes):
-    """Return a rosbags Writer class whose MCAP chunks are ``chunk_bytes`` and flushed."""
-    from rosbags.rosbag2 import StoragePlugin, Writer
-    from rosbags.rosbag2.storage_mcap import McapWriter
-
-    class ChunkedMcapWriter(McapWriter):
-        # Departure from rosbags' writer (1 MiB chunks, left in Python's file buffer):
-        # smaller chunks, each flushed to the OS once written, so a killed recorder leaves
-        # every written chunk on disk.
-        def write(self, connection, timestamp, data):
-            super().write(connection, timestamp, data)
-            if self.chunk.bio.tell() >= chunk_bytes:
-                self.close_chunk()
-
-        def close_chunk(self):
-            super().close_chunk()
-            self.bio.flush()
-
-    class ChunkedWriter(Writer):
-        STORAGE_PLUGINS = {**Writer.STORAGE_PLUGINS, StoragePlugin.MCAP: ChunkedMcapWriter}
-
-    return ChunkedWriter
+def qos_values(qos):
+    """Return the plain integers of a rosbags Qos (the inverse of :func:`qos_profile`)."""
+    def ns(span):
+        return int(span.sec) * 1_000_000_000 + int(span.nsec)
+    return [qos.history.value, int(qos.depth), qos.reliability.value, qos.durability.value,
+            ns(qos.deadline), ns(qos.lifespan), qos.liveliness.value,
+            ns(qos.liveliness_lease_duration), bool(qos.avoid_ros_namespace_conventions)]
 
 
 class BagWriter:
-    """A rosbag2 v9 MCAP bag being written; topics are added before their first message."""
+    """A rosbag2 v9 MCAP bag being recorded; topics are added before their first message.
+
+    While recording, ``<bag>/<name>.mcap`` is a journal written with the ``mcap`` package's
+    writer: chunks of ``chunk_bytes``, each on disk (flushed to the OS) once it is full or
+    its first message is ``flush_interval`` s old. :meth:`close` (or :func:`recover`, after
+    a kill) turns the journal into the bag through rosbags' public writer, which adds the
+    summary and ``metadata.yaml``.
+    """
 
     def __init__(self, path, chunk_bytes=CHUNK_BYTES, flush_interval=FLUSH_INTERVAL,
                  clock=time.monotonic):
-        from rosbags.rosbag2 import StoragePlugin
+        from mcap.writer import CompressionType, Writer
         self.path = pathlib.Path(path)
         self.flush_interval = float(flush_interval)
         self.clock = clock
-        self.writer = _chunked_writer_class(int(chunk_bytes))(
-            self.path, version=9, storage_plugin=StoragePlugin.MCAP)
-        self.writer.open()
+        self.path.mkdir(parents=True)
+        self.stream = open(self.mcap_path, 'xb')
+        self.journal = Writer(self.stream, chunk_size=int(chunk_bytes),
+                              compression=CompressionType.NONE)
+        self.journal.start(profile='ros2', library='btac_ros')
+        self.schemas = {}
         self.connections = {}
         self.counts = {}
         self.chunk_started = None
+        self.written = self.stream.tell()
 
     @property
     def mcap_path(self):
@@ -175,31 +216,44 @@ class BagWriter:
         """Add ``topic`` of ``msgtype`` with the publishers' ``offered`` rosbags Qos list."""
         if topic in self.connections:
             return
-        store = _store() if msgdef is None else None
-        self.connections[topic] = self.writer.add_connection(
-            topic, msgtype, typestore=store, msgdef=msgdef, rihs01=rihs01,
-            offered_qos_profiles=list(offered))
+        if msgdef is None:
+            store = _store()
+            msgdef, _ = store.generate_msgdef(msgtype, ros_version=2)
+            rihs01 = store.hash_rihs01(msgtype)
+        if msgtype not in self.schemas:
+            self.schemas[msgtype] = self.journal.register_schema(
+                msgtype, 'ros2msg', msgdef.encode())
+        meta = {'rihs01': rihs01 or '',
+                'offered_qos_profiles': json.dumps([qos_values(q) for q in offered])}
+        self.connections[topic] = self.journal.register_channel(
+            topic, 'cdr', self.schemas[msgtype], meta)
         self.counts[topic] = 0
 
     def write(self, topic, timestamp_ns, data):
         """Write one serialized message of an added topic, received at ``timestamp_ns``."""
         if self.chunk_started is None:
             self.chunk_started = self.clock()
-        self.writer.write(self.connections[topic], int(timestamp_ns), data)
+        self.journal.add_message(self.connections[topic], int(timestamp_ns), bytes(data),
+                                 int(timestamp_ns))
         self.counts[topic] += 1
-        if not self.writer.storage.chunk.msgs:  # the write completed a chunk
+        if self.stream.tell() != self.written:  # the message completed a chunk
+            self.stream.flush()
+            self.written = self.stream.tell()
             self.chunk_started = None
 
     def flush_due(self):
         """Write the open chunk to disk if its first message is ``flush_interval`` s old."""
         if self.chunk_started is not None \
                 and self.clock() - self.chunk_started >= self.flush_interval:
-            self.writer.storage.close_chunk()
+            self.journal.flush()
+            self.written = self.stream.tell()
             self.chunk_started = None
 
     def close(self):
-        """Write the last chunk, the MCAP summary and ``metadata.yaml``."""
-        self.writer.close()
+        """Finish the journal, then write the bag (summary, ``metadata.yaml``) from it."""
+        self.journal.finish()
+        self.stream.close()
+        finalize(self.path)
 
 
 class Recording:
@@ -263,109 +317,89 @@ class Recording:
         return dict(self.writer.counts)
 
 
-# -- recovery of a bag whose recorder was killed -----------------------------------------
+# -- from the journal to the bag ---------------------------------------------------------
 
-def _string(buf, pos):
-    (n,) = struct.unpack_from('<I', buf, pos)
-    return bytes(buf[pos + 4:pos + 4 + n]).decode(), pos + 4 + n
+def read_journal(path):
+    """Return (channels, messages) of every complete record of a journal, cut or whole.
 
-
-def _records(buf, pos=0):
-    """Yield (opcode, body) of each complete MCAP record from ``pos``; stop at a cut one."""
-    while pos + 9 <= len(buf):
-        op = buf[pos]
-        (size,) = struct.unpack_from('<Q', buf, pos + 1)
-        end = pos + 9 + size
-        if end > len(buf):
-            return
-        yield op, buf[pos + 9:end]
-        pos = end
-
-
-def _chunk_records(body):
-    from rosbags.rosbag2.storage_mcap import decompress
-    _, _, size, crc = struct.unpack_from('<QQQI', body, 0)
-    compression, pos = _string(body, 28)
-    (length,) = struct.unpack_from('<Q', body, pos)
-    data = bytes(body[pos + 8:pos + 8 + length])
-    return _records(memoryview(decompress(data, compression, size, crc)))
-
-
-def read_cut_mcap(path):
-    """Return (schemas, channels, messages) of every complete record in a cut ``.mcap``.
-
-    schemas: {id: (name, encoding, text)}; channels: {id: (topic, schema id, metadata)};
-    messages: [(channel id, log time ns, data)], in file order. A chunk cut short (the
-    recorder was killed while writing it) and everything after it are left out.
+    channels: {id: (topic, msgtype, msgdef, rihs01, [rosbags Qos])}; messages: [(channel
+    id, log time ns, data)] in file order. Read with the ``mcap`` package's stream reader;
+    a record or chunk cut short by a kill, and everything after it, are left out.
     """
-    buf = memoryview(pathlib.Path(path).read_bytes())
-    if bytes(buf[:8]) != MCAP_MAGIC:
-        raise ValueError(f'{path}: not an MCAP file')
+    from mcap.exceptions import EndOfFile, InvalidMagic
+    from mcap.records import Channel, Message, Schema
+    from mcap.stream_reader import StreamReader
     schemas, channels, messages = {}, {}, []
+    with open(path, 'rb') as f:
+        try:
+            for record in StreamReader(f).records:
+                if isinstance(record, Schema):
+                    schemas[record.id] = (record.name, record.data.decode())
+                elif isinstance(record, Channel):
+                    name, text = schemas[record.schema_id]
+                    offered = [qos_profile(*v) for v in
+                               json.loads(record.metadata.get('offered_qos_profiles', '[]'))]
+                    channels[record.id] = (record.topic, name, text,
+                                           record.metadata.get('rihs01') or None, offered)
+                elif isinstance(record, Message):
+                    messages.append((record.channel_id, record.log_time, record.data))
+        except (EndOfFile, struct.error):
+            pass  # a record cut short by the kill: the reader stops there
+        except InvalidMagic as exc:
+            raise ValueError(f'{path}: not an MCAP file') from exc
+    return channels, messages
 
-    def take(op, body):
-        if op == 0x03:
-            (sid,) = struct.unpack_from('<H', body, 0)
-            name, pos = _string(body, 2)
-            encoding, pos = _string(body, pos)
-            (n,) = struct.unpack_from('<I', body, pos)
-            schemas[sid] = (name, encoding, bytes(body[pos + 4:pos + 4 + n]).decode())
-        elif op == 0x04:
-            cid, sid = struct.unpack_from('<HH', body, 0)
-            topic, pos = _string(body, 4)
-            _, pos = _string(body, pos)  # message encoding: cdr
-            (n,) = struct.unpack_from('<I', body, pos)
-            meta, end, pos = {}, pos + 4 + n, pos + 4
-            while pos < end:
-                key, pos = _string(body, pos)
-                meta[key], pos = _string(body, pos)
-            channels[cid] = (topic, sid, meta)
-        elif op == 0x05:
-            cid, _, log_time, _ = struct.unpack_from('<HIQQ', body, 0)
-            messages.append((cid, log_time, bytes(body[22:])))
 
-    for op, body in _records(buf, 8):
-        if op == 0x06:
-            for inner in _chunk_records(body):
-                take(*inner)
-        else:
-            take(op, body)
-    return schemas, channels, messages
+def finalize(bag):
+    """Write the bag ``bag`` from its journal through rosbags' writer; return the counts.
+
+    The messages go in as they are (CDR bytes, receive times, the offered QoS), so the
+    result opens in ``ros2 bag``, Foxglove and rosbags' reader.
+    """
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import get_types_from_msg, get_typestore, Stores
+    bag = pathlib.Path(bag)
+    journal = bag / f'{bag.name}.mcap'
+    channels, messages = read_journal(journal)
+    tmp = bag / '.bag'
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir()
+    counts = {}
+    with Writer(tmp / bag.name, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        connections = {}
+        for cid, (topic, msgtype, text, rihs01, offered) in sorted(channels.items()):
+            if rihs01 is None:
+                store = get_typestore(Stores.EMPTY)
+                store.register(get_types_from_msg(text, msgtype))
+                rihs01 = store.hash_rihs01(msgtype)
+            connections[cid] = writer.add_connection(topic, msgtype, msgdef=text,
+                                                     rihs01=rihs01,
+                                                     offered_qos_profiles=offered)
+            counts[topic] = 0
+        for cid, log_time, data in messages:
+            writer.write(connections[cid], log_time, data)
+            counts[channels[cid][0]] += 1
+    os.replace(tmp / bag.name / f'{bag.name}.mcap', journal)
+    os.replace(tmp / bag.name / 'metadata.yaml', bag / 'metadata.yaml')
+    shutil.rmtree(tmp)
+    return counts
 
 
 def recover(bag):
-    """Rewrite a bag whose recorder was killed: keep every complete chunk; return counts.
+    """Finish a bag whose recorder was killed: keep every complete chunk; return counts.
 
-    The cut ``.mcap`` is kept beside the new one as ``<name>.mcap.cut``; the new bag has
-    its summary and ``metadata.yaml`` (as ``ros2 bag reindex`` would give).
+    The cut journal is kept beside the bag as ``<name>.mcap.cut``; the bag has its summary
+    and ``metadata.yaml`` (as ``ros2 bag reindex`` would give).
     """
-    from rosbags.rosbag2.metadata import parse_qos
-    from rosbags.typesys import get_types_from_msg, get_typestore, Stores
     bag = pathlib.Path(bag)
     cut = sorted(bag.glob('*.mcap'))
     if (bag / 'metadata.yaml').exists() or len(cut) != 1:
         raise ValueError(f'{bag}: not a cut bag (expected one .mcap and no metadata.yaml)')
-    cut = cut[0]
-    schemas, channels, messages = read_cut_mcap(cut)
-    tmp = bag / '.recover'
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir()
-    writer = BagWriter(tmp / cut.stem)
-    for cid, (topic, sid, meta) in sorted(channels.items()):
-        name, _, text = schemas[sid]
-        store = get_typestore(Stores.EMPTY)
-        store.register(get_types_from_msg(text, name))
-        writer.add_topic(topic, name, parse_qos(meta.get('offered_qos_profiles', '')),
-                         msgdef=text, rihs01=store.hash_rihs01(name))
-    topic_of = {cid: ch[0] for cid, ch in channels.items()}
-    for cid, log_time, data in messages:
-        writer.write(topic_of[cid], log_time, data)
-    writer.close()
-    os.replace(cut, cut.with_suffix('.mcap.cut'))
-    os.replace(writer.mcap_path, bag / cut.name)
-    os.replace(writer.path / 'metadata.yaml', bag / 'metadata.yaml')
-    shutil.rmtree(tmp)
-    return dict(writer.counts)
+    journal = bag / f'{bag.name}.mcap'
+    if cut[0] != journal:
+        os.replace(cut[0], journal)
+    shutil.copyfile(journal, journal.with_suffix('.mcap.cut'))
+    return finalize(bag)
 
 
 # -- reading -----------------------------------------------------------------------------

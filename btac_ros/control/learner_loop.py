@@ -26,6 +26,7 @@ import pathlib
 import time
 
 from btac_ros.control import inputs
+from btac_ros.control.contract import JOINT_STATES, WHEEL_ENCODER
 from btac_ros.control.checkpoint import load_checkpoint, remove_stale_temporaries, \
     save_checkpoint
 from btac_ros.control.clocking import NS, PeriodClock, SampleHold, SimClock
@@ -39,6 +40,7 @@ from btac_ros.control.watchdog import OK, STALE, Watchdog
 from btac_ros.core.settings import ConfigError
 
 THROTTLE = 5.0  # s between repeated log lines of one kind
+JS, ENC = JOINT_STATES.name, WHEEL_ENCODER.name  # the two sensor streams
 PERIOD_PREFIX = 'period:'  # realtime commands' layout label: period index k
 COUNTERS = (inputs.EMPTY, inputs.WRONG_LENGTH, inputs.DUPLICATE_JOINT, inputs.MISSING_JOINT,
             inputs.UNKNOWN_JOINTS, inputs.NON_FINITE, inputs.OUT_OF_LIMITS, 'encoder_jump',
@@ -51,11 +53,13 @@ class LearnerLoop:
 
     ``log`` has ``info(text)``, ``warning(text)`` and ``error(text)``; ``send(command,
     label)`` publishes a command (a float64 ``array.array``); ``learned(reward, distance)``
-    is called after each learning step; ``changed()`` after a watchdog edge.
+    is called after each learning step; ``changed()`` after a watchdog edge; ``wall_ns()``
+    is the wall clock.
     """
 
-    def __init__(self, cfg, *, send, learned, log, changed=lambda: None):
+    def __init__(self, cfg, *, send, learned, log, changed=lambda: None, wall_ns=time.time_ns):
         self.cfg = cfg
+        self.wall_ns = wall_ns  # the wall clock (ns) of a retried realtime period
         self.send, self.learned, self.log, self.changed = send, learned, log, changed
         self.realtime = cfg.mode == 'realtime'
         self.ctl = LearningController(cfg)
@@ -161,16 +165,16 @@ class LearnerLoop:
             try:
                 names, positions, count = split_wheel_count(names, positions)
             except ValueError:
-                self.bad(inputs.NON_FINITE, 'joint_states')
+                self.bad(inputs.NON_FINITE, JS)
                 return
         angles, problem = inputs.joint_angles(names, positions, cfg.joints, cfg.joint_low,
                                               cfg.joint_high, cfg.angle_tolerance)
         if problem == inputs.UNKNOWN_JOINTS:
             self.counters.add(problem)
         elif problem is not None:
-            self.bad(problem, 'joint_states')
+            self.bad(problem, JS)
             return
-        self.watchdog.feed('joint_states', t0)
+        self.watchdog.feed(JS, t0)
         if self.realtime:
             kind = self.hold.joint_state(stamp, angles)
             if kind == SampleHold.DUPLICATE:
@@ -185,7 +189,7 @@ class LearnerLoop:
 
     def encoder(self, t0, count, sim_time):
         """Take an encoder reading at wall time ``t0``; ``sim_time``: the learner is on /clock."""
-        self.watchdog.feed('wheel_encoder', t0)
+        self.watchdog.feed(ENC, t0)
         if self.realtime:
             self.hold.encoder(count)
             self.sensor_tick(t0, sim_time)
@@ -217,7 +221,7 @@ class LearnerLoop:
         """Take a /clock message (realtime under sim time)."""
         self.tick(t0, self.sim_clock.clock(clock_ns))
 
-    def sensor_tick(self, t0, sim_time, wall_ns=None):
+    def sensor_tick(self, t0, sim_time):
         """Step a due period from a sensor message (sim time, or after no data was there)."""
         if sim_time:
             # The newest stamp is sim time too: it stands in for a lost or late /clock.
@@ -225,7 +229,7 @@ class LearnerLoop:
             if stamp is not None:
                 self.tick(t0, self.sim_clock.stamp(stamp))
         elif self.retry:
-            self.tick(t0, time.time_ns() if wall_ns is None else wall_ns)
+            self.tick(t0, self.wall_ns())
 
     def tick(self, t0, t):
         """Step period k = floor(t / control_period) of ROS time ``t`` (ns) once."""
@@ -263,7 +267,7 @@ class LearnerLoop:
         jumps = ctl.encoder.jumps
         command, reward, _ = ctl.act(count, angles)
         if ctl.encoder.jumps != jumps:
-            self.bad('encoder_jump', 'wheel_encoder')
+            self.bad('encoder_jump', ENC)
         self.command, self.label = array.array('d', command.tolist()), label
         self.send(self.command, label)
         now = time.monotonic()

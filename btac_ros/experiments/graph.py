@@ -18,16 +18,16 @@ import os
 import pathlib
 import random
 import signal
-import subprocess
 import sys
 import time
 
 import numpy as np
 
+from btac_ros.experiments import record
 from btac_ros.experiments.args import fail
+from btac_ros.experiments.processes import start, stop
 
 RUN_FILES = ('steps.csv', 'checkpoint.npz', 'summary.json', 'learning_curve.png')
-STOP_WAIT = (5.0, 3.0)  # s to wait after SIGINT, then after SIGTERM, before SIGKILL
 
 
 def add_arguments(parser):
@@ -112,33 +112,6 @@ def node_commands(robot, steps, seed, out, realtime=False, algorithm='btac', ext
     return sim, learner
 
 
-def start(argv, env, log_path):
-    """Start a node in its own process group, output to ``log_path``."""
-    log = open(log_path, 'w')
-    try:
-        return subprocess.Popen(argv, env=env, stdout=log, stderr=subprocess.STDOUT,
-                                stdin=subprocess.DEVNULL, start_new_session=True)
-    finally:
-        log.close()
-
-
-def stop(proc, waits=STOP_WAIT):
-    """Stop ``proc``'s process group: SIGINT, then SIGTERM, then SIGKILL; return its code."""
-    for sig, wait in ((signal.SIGINT, waits[0]), (signal.SIGTERM, waits[1]),
-                      (signal.SIGKILL, None)):
-        if proc.poll() is not None:
-            break
-        try:
-            os.killpg(proc.pid, sig)
-        except ProcessLookupError:
-            break
-        try:
-            proc.wait(timeout=wait)
-        except subprocess.TimeoutExpired:
-            continue
-    return proc.wait()
-
-
 class StepCounter:
     """Count the rows of a growing CSV file without re-reading it."""
 
@@ -213,8 +186,8 @@ def run_graph(robot, steps, seed, out, realtime=False, algorithm='btac', timeout
     recorder = sim = learner = None
     try:
         if bag:
-            from btac_ros.experiments import record
-            recorder = record.start_recorder(out / 'bag', env, out / 'recorder.log', launch)
+            recorder, status = record.start_recorder(out / 'bag', env, out / 'recorder.log',
+                                                     launch)
         if recorder is None:
             sim = start(launch(sim_argv, 'robot'), env, out / 'simulator.log')
             learner = start(launch(learner_argv, 'learner'), env, out / 'learner.log')
@@ -223,12 +196,12 @@ def run_graph(robot, steps, seed, out, realtime=False, algorithm='btac', timeout
             # has matched its topics, is held (SIGSTOP) until the recorder has received
             # the simulator's first observation.
             learner = start(launch(learner_argv, 'learner'), env, out / 'learner.log')
-            record.wait_ready(recorder, out / 'recorder.log', topics=record.LEARNER_TOPICS,
+            record.wait_ready(recorder, status, topics=record.LEARNER_TOPICS,
                               others={'learner': learner})
             os.killpg(learner.pid, signal.SIGSTOP)
             try:
                 sim = start(launch(sim_argv, 'robot'), env, out / 'simulator.log')
-                record.wait_ready(recorder, out / 'recorder.log', received=record.SIM_TOPICS,
+                record.wait_ready(recorder, status, received=record.SIM_TOPICS,
                                   others={'simulator': sim})
             finally:
                 os.killpg(learner.pid, signal.SIGCONT)
@@ -298,6 +271,5 @@ def run(args):
                f'robot {args.robot}, {args.algorithm}, seed {args.seed} (ROS 2 graph)')
     print(summarize(out, args.robot, args.algorithm, wall))
     if args.bag:
-        from btac_ros.experiments import record
         print(record.bag_line(out / 'bag', len(step)))
     return 0

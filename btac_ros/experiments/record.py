@@ -9,6 +9,7 @@ stops it with SIGINT on Ctrl-C, SIGTERM or after ``--duration`` s: the bag is th
 ``btac record --recover DIR`` restores a bag whose recorder was killed (kill -9, power
 loss): every chunk written before the kill is kept.
 """
+import os
 import pathlib
 import signal
 import subprocess
@@ -16,11 +17,10 @@ import sys
 import time
 
 from btac_ros.control import contract
+from btac_ros.control.bag import read_status
 from btac_ros.experiments.args import fail, positive_float
+from btac_ros.experiments.processes import start, stop
 
-READY = 'recording to'  # the recorder's log line once its default subscriptions exist
-MATCHED = 'matched'  # the recorder's log line '<MATCHED> <topic>: ...' (first publisher)
-FIRST = 'first message on'  # the recorder's log line '<FIRST> <topic>'
 SIM_TOPICS = tuple(t.absolute() for t in (*contract.SENSOR_TOPICS, contract.CLOCK))
 LEARNER_TOPICS = tuple(t.absolute() for t in contract.LEARNER_TOPICS)
 
@@ -36,33 +36,34 @@ def add_arguments(parser):
                         help='restore the bag of a killed recorder, then exit')
 
 
-def recorder_argv(out, topics=()):
-    """Return the argv of the recorder node writing the bag ``out``."""
+def recorder_argv(out, topics=(), status=None):
+    """Return the argv of the recorder node writing the bag ``out`` (and ``status``)."""
     argv = [sys.executable, '-m', 'btac_ros.ros.recorder_node', '--ros-args',
             '-p', f'out:={out}']
+    if status is not None:
+        argv += ['-p', f'status_path:={status}']
     if topics:
         argv += ['-p', 'topics:=[' + ', '.join(f"'{t}'" for t in topics) + ']']
     return argv
 
 
-def wait_ready(proc, log_path, timeout=30.0, topics=(), others=None, received=()):
-    """Wait until the recorder's log shows its subscriptions.
+def wait_ready(proc, status_path, timeout=30.0, topics=(), others=None, received=()):
+    """Wait until the recorder's status file shows its subscriptions.
 
     Also until each of ``topics`` has matched a publisher and each of ``received`` has a
     message in the bag. RuntimeError if the recorder or one of ``others``
     ({name: process}) exits, or ``timeout`` s pass first.
     """
     deadline = time.monotonic() + timeout
-    path = pathlib.Path(log_path)
-    wanted = [READY, *(f'{MATCHED} {t}:' for t in topics),
-              *(f'{FIRST} {t}\n' for t in received)]
+    path = pathlib.Path(status_path)
     while True:
-        text = path.read_text() if path.exists() else ''
-        if all(w in text for w in wanted):
+        status = read_status(path)
+        if status is not None and set(topics) <= set(status['matched']) \
+                and set(received) <= set(status['received']):
             return
         if proc.poll() is not None:
             raise RuntimeError(f'the recorder exited with code {proc.returncode} '
-                               f'(see {path})')
+                               f'(see {path.with_name("recorder.log")})')
         for name, other in (others or {}).items():
             if other.poll() is not None:
                 raise RuntimeError(f'the {name} exited with code {other.returncode} '
@@ -71,25 +72,27 @@ def wait_ready(proc, log_path, timeout=30.0, topics=(), others=None, received=()
             what = f'match {", ".join(topics)}' if topics else \
                 f'receive {", ".join(received)}' if received else 'start'
             raise RuntimeError(f'the recorder did not {what} within {timeout:.0f} s '
-                               f'(see {path})')
+                               f'(see {path.with_name("recorder.log")})')
         time.sleep(0.05)
 
 
 def start_recorder(bag, env, log_path, launch=lambda argv, host: argv, topics=()):
     """Start the recorder of ``bag`` (removed first if it exists) on the learner's host.
 
-    Returns once its subscriptions exist; the caller stops it (``graph.stop``).
+    Its status file is ``recorder.json`` beside ``log_path``. Returns (process, status
+    path) once its subscriptions exist; the caller stops it (``processes.stop``).
     """
     import shutil
-    from btac_ros.experiments.graph import start, stop
     shutil.rmtree(bag, ignore_errors=True)
-    proc = start(launch(recorder_argv(bag, topics), 'learner'), env, log_path)
+    status = pathlib.Path(log_path).with_name('recorder.json')
+    status.unlink(missing_ok=True)
+    proc = start(launch(recorder_argv(bag, topics, status), 'learner'), env, log_path)
     try:
-        wait_ready(proc, log_path)
+        wait_ready(proc, status)
     except BaseException:
         stop(proc)
         raise
-    return proc
+    return proc, status
 
 
 def bag_line(bag, steps):
@@ -127,9 +130,7 @@ def run(args):
         return fail('record', '--out DIR is required (or --recover BAG)')
     if pathlib.Path(args.out).exists():
         return fail('record', f'--out {args.out} exists already')
-    from btac_ros.experiments.graph import stop
-    proc = subprocess.Popen(recorder_argv(args.out, args.topics), stdin=subprocess.DEVNULL,
-                            start_new_session=True)
+    proc = start(recorder_argv(args.out, args.topics), dict(os.environ))
 
     def on_term(signum, frame):
         raise KeyboardInterrupt

@@ -15,15 +15,12 @@ import sys
 import time
 
 from btac_ros.control.bag import adapted_qos, BagWriter, DEFAULT_TOPICS, known_type, \
-    qos_profile, RecorderConfig, Recording
+    qos_profile, RecorderConfig, RecorderStatus, Recording
 from btac_ros.core.settings import param_table
 
 NAME = 'recorder'
 THROTTLE = 5.0
 RECORDER_PARAMS = param_table(RecorderConfig)
-READY = 'recording to'  # start of the log line once the default subscriptions exist
-MATCHED = 'matched'  # log line '<MATCHED> <topic>: ...' once a topic's first publisher matched
-FIRST = 'first message on'  # log line '<FIRST> <topic>' when a topic's first message came
 MATCH_PERIOD = 0.05  # s between looks at the subscriptions' publisher counts
 
 
@@ -66,6 +63,7 @@ class RecorderNode:
         self.subs = []
         self.unmatched = {}  # topic -> subscription without a publisher so far
         self._dropped_logged = 0
+        self.status = RecorderStatus(cfg.status_path)
         names = cfg.topics or tuple(DEFAULT_TOPICS)
         self.pending = []
         for name in names:
@@ -79,7 +77,8 @@ class RecorderNode:
         node.create_timer(cfg.discovery_period, self._on_timer, clock=steady)
         node.create_timer(MATCH_PERIOD, self._on_match_timer, clock=steady)
         self._cpu0 = time.process_time()
-        self.log.info(f'{READY} {cfg.out}: {len(self.types)} topics subscribed, '
+        self.status.start()
+        self.log.info(f'recording to {cfg.out}: {len(self.types)} topics subscribed, '
                       f'{len(self.pending)} waiting for a publisher (pid {os.getpid()})')
 
     def _subscribe(self, topic, msgtype, reliable, transient_local):
@@ -104,6 +103,7 @@ class RecorderNode:
         self.subs.append(sub)
         self.unmatched[topic] = sub
         self.types[topic] = msgtype
+        self.status.add('subscribed', topic)
         self.log.info(f'recording {topic} ({msgtype}, '
                       f'{"reliable" if reliable else "best effort"})')
         return True
@@ -116,7 +116,7 @@ class RecorderNode:
             self.recording.add_topic(topic, msgtype, offered_profiles(
                 self.node.get_publishers_info_by_topic(topic), msgtype))
             self.added.add(topic)
-            self.log.info(f'{FIRST} {topic}')
+            self.status.add('received', topic)
         self.recording.put(topic, stamp, data)
 
     def _on_match_timer(self):
@@ -124,7 +124,8 @@ class RecorderNode:
             count = sub.get_publisher_count()
             if count:
                 del self.unmatched[topic]
-                self.log.info(f'{MATCHED} {topic}: {count} publisher(s)')
+                self.status.add('matched', topic)
+                self.log.info(f'{topic}: {count} publisher(s) matched')
 
     def _on_timer(self):
         if self.recording.dropped > self._dropped_logged:

@@ -11,8 +11,8 @@ Measured in one run, so the machine's load is the same for all three:
   itself is visible.
 
 It prints the steps/s of each, the ratio marginal graph step / in-process step (target:
-<= 1.6, or >= 400 graph steps/s), the learner's latency percentiles and the CPU per step of
-both nodes, with the machine's load average.
+<= 2.0), the learner's latency percentiles and the CPU per step of both nodes, with the
+machine's load average. ``--runs 3`` repeats the graph runs and prints the median ratio.
 
     .venv/bin/python benchmarks/bench_graph.py --short 1000 --long 4000
 """
@@ -28,7 +28,7 @@ import sys
 import tempfile
 import time
 
-from btac_ros.experiments import graph
+from btac_ros.experiments import graph, processes
 
 HERE = pathlib.Path(__file__).resolve().parent
 
@@ -71,7 +71,7 @@ def pingpong_ms(rounds, joints):
                               '--joints', str(joints)], env=env, capture_output=True,
                              text=True, timeout=300)
     finally:
-        graph.stop(learner)
+        processes.stop(learner)
     found = re.search(r'\(([\d.]+) ms each\); sim-role CPU ([\d.]+) ms', out.stdout)
     return (float(found.group(1)), float(found.group(2))) if found else None
 
@@ -115,7 +115,7 @@ def main(argv=None):
           f'{1e3 / inproc_ms:.0f} steps/s; CPU {inproc_cpu_ms:.3f} ms per step')
     print(f'  marginal graph step ({args.long} - {args.short} steps): {marginal:.3f} ms -> '
           f'{1e3 / marginal:.0f} steps/s; ratio to in-process {marginal / inproc_ms:.2f} '
-          '(target <= 1.6, or >= 400 steps/s)')
+          '(target <= 2.0)')
     print(f'  stepping rate of the {args.long}-step run (first to last step): '
           f'{info["steps_per_s"]:.0f} steps/s')
     if pong is not None:

@@ -1,6 +1,14 @@
-"""Test-wide set-up: every ROS process a test starts stays on loopback in its own domain."""
+"""Test-wide set-up: every ROS process a test starts stays on loopback in its own domain.
+
+A failing test's node logs (every ``*.log`` under its ``tmp_path``) are added to its report
+and copied to ``runs/test-logs/<test>/``, so a flake can be read afterwards. At the end of
+the session the Fast DDS shared-memory files of killed nodes are removed.
+"""
 import os
+import pathlib
 import random
+import re
+import shutil
 import tempfile
 
 import pytest
@@ -30,3 +38,32 @@ def namespaces_must_work():
     """Fail: as root the two-host tests must run, yet network namespaces cannot be made."""
     from btac_ros.experiments import hosts
     pytest.fail(f'running as root, but network namespaces do not work: {hosts.unavailable()}')
+
+
+LOG_TAIL = 200  # lines of each node log in a failure report
+LOG_DIR = pathlib.Path(__file__).resolve().parents[1] / 'runs' / 'test-logs'
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    outcome = yield
+    report = outcome.get_result()
+    tmp = item.funcargs.get('tmp_path') if hasattr(item, 'funcargs') else None
+    if not report.failed or tmp is None:
+        return
+    logs = sorted(pathlib.Path(tmp).rglob('*.log'))
+    keep = LOG_DIR / re.sub(r'[^\w.-]+', '_', item.nodeid)
+    for log in logs:
+        lines = log.read_text(errors='replace').splitlines()
+        report.sections.append((f'node log {log.relative_to(tmp)} (last {LOG_TAIL} lines)',
+                                '\n'.join(lines[-LOG_TAIL:])))
+        target = keep / log.relative_to(tmp)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(log, target)
+    if logs:
+        report.sections.append(('node logs kept', str(keep)))
+
+
+def pytest_sessionfinish(session):
+    from btac_ros.experiments.processes import remove_stale_shm
+    remove_stale_shm()

@@ -72,6 +72,8 @@ class LearnerLoop:
         self.sim_clock = SimClock()  # sim time from /clock and sensor stamps
         self.stats = RunStats(len(cfg.joints))
         self.ready = False  # set by the node once the command topic has matched
+        # Lockstep: the joint states carry the encoder count, the Int32 stream is not needed.
+        self.counts_in_joint_states = False
         self.done = False
         self.last_checkpoint_step = None
         self.pending_cfg = None  # live parameter changes, taken at the next step
@@ -175,6 +177,10 @@ class LearnerLoop:
             self.bad(problem, JS)
             return
         self.watchdog.feed(JS, t0)
+        if count is not None:
+            # The joint state carries the encoder count: both streams are fresh.
+            self.watchdog.feed(ENC, t0)
+            self.counts_in_joint_states = True
         if self.realtime:
             kind = self.hold.joint_state(stamp, angles)
             if kind == SampleHold.DUPLICATE:

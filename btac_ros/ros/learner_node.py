@@ -126,6 +126,11 @@ class LearnerNode:
         self.loop.joint_state(time.monotonic(),
                               stamp_ns(msg.header.stamp.sec, msg.header.stamp.nanosec),
                               msg.name, msg.position)
+        if self.sub_enc is not None and self.loop.counts_in_joint_states:
+            # Lockstep with the count in the joint state: one message per step, not two
+            # (the simulator stops publishing wheel_encoder when nobody subscribes).
+            self.node.destroy_subscription(self.sub_enc)
+            self.sub_enc = None
 
     def _on_encoder(self, msg):
         self.loop.encoder(time.monotonic(), int(msg.data), self.sim_time)

@@ -102,7 +102,9 @@ class SimulatorNode:
             positions.append(float(self._enc.data))
         self._js.position = array.array('d', positions)
         self.pub_js.publish(self._js)
-        self.pub_enc.publish(self._enc)
+        if self.cfg.mode == 'realtime' or self.pub_enc.get_subscription_count():
+            # Lockstep: the joint state carries the count; the Int32 only for whoever asks.
+            self.pub_enc.publish(self._enc)
         if self.cfg.mode == 'lockstep':
             self._clock.clock.sec, self._clock.clock.nanosec = sec, nanosec
             self.pub_clock.publish(self._clock)

@@ -51,6 +51,16 @@ learner:
     reward_max: 127
     # a larger encoder change in one step is impossible: rejected, fresh transition
     max_pulses_per_step: 1000
+    # reward from 'wheel_encoder' pulses (sec. 5), 'odometry' (nav_msgs/Odometry) or 'pose' (geometry_msgs/PoseStamped)
+    progress_source: wheel_encoder
+    # odometry or pose topic ('' = 'odom' for odometry, 'pose' for pose)
+    progress_topic: ''
+    # odometry/pose: progress along 'x' or 'y' of the frame, or 'heading' (the heading at the run's first pose)
+    progress_axis: x
+    # odometry/pose: metres per reward unit (the wheel's pulse, so rewards keep its scale)
+    progress_unit: 0.00047123889803846896
+    # odometry/pose: a larger move in one step (m) is impossible: rejected, fresh transition
+    progress_max_jump: 0.1
     # seed of the policy sampling
     seed: 0
     # checkpoint file (.npz); '' = no checkpoints

@@ -100,7 +100,7 @@ def test_bad_input_is_counted_and_skipped(graph):
     steps = g.learner.loop.ctl.step_count
     step(g, 1.2, -2**31 + 7)
     assert g.learner.loop.ctl.step_count == steps + 1
-    assert g.learner.loop.ctl.distance_pulses == 5 + 3 + 12
+    assert g.learner.loop.ctl.distance_units == 5 + 3 + 12
     # Time going backwards (simulator reset): counted, fresh transition.
     fresh = g.learner.loop.ctl.fresh_starts
     step(g, 0.0, 0)

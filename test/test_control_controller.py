@@ -56,7 +56,7 @@ def test_one_step_equals_the_core_learner():
     np.testing.assert_allclose(cmd1, ctl.action_angles(a1))
     for k, v in ref.state_dict().items():
         np.testing.assert_array_equal(ctl.agent.state_dict()[k], v)
-    assert ctl.step_count == 1 and ctl.distance_pulses == 300
+    assert ctl.step_count == 1 and ctl.distance_units == 300
 
 
 def test_learning_changes_parameters_and_commands_stay_in_limits():
@@ -99,7 +99,7 @@ def test_impossible_encoder_jump_gives_no_reward():
     ctl.act(10, np.zeros(2))
     before = params(ctl)
     _, reward, pulses = ctl.act(10 + 5000, np.zeros(2))
-    assert reward is None and pulses is None and ctl.encoder.jumps == 1
+    assert reward is None and pulses is None and ctl.progress.encoder.jumps == 1
     assert all(np.array_equal(before[k], v) for k, v in params(ctl).items())
     _, reward, _ = ctl.act(5015, np.zeros(2))
     assert reward == 5
@@ -166,7 +166,7 @@ def test_checkpoint_restore_resumes_parameters_rng_and_step(tmp_path):
     twin.restore(load_checkpoint(tmp_path / 'c.npz', config_hash=cfg.learner_hash(),
                                  shapes=twin.param_shapes()))
     assert twin.step_count == ctl.step_count == 79
-    assert twin.distance_pulses == ctl.distance_pulses
+    assert twin.distance_units == ctl.distance_units
     for k, v in params(ctl).items():
         np.testing.assert_array_equal(params(twin)[k], v)
     # Both start a fresh transition from here and act identically.

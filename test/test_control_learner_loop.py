@@ -188,3 +188,18 @@ def test_the_summary_counts_what_the_run_did(mode):
     loop, *_ = make(mode=mode)
     info = loop.summary()
     assert info['steps'] == 0 and info['joints'] == JOINTS and info['parameters_finite']
+
+
+def test_realtime_learns_from_the_newest_pose_and_counts_a_stale_one():
+    from btac_ros.control.progress import Pose
+    loop, sent, learned, _ = realtime(progress_source='pose', progress_unit=0.001)
+    assert set(loop.watchdog.last) == {'joint_states', 'pose'}
+    for k, x in enumerate((0.0, 0.003)):
+        t = k * 0.2
+        loop.joint_state(t, int(t * NS), JOINTS, [0.0, 0.0])
+        loop.pose(t, Pose(int(t * NS), 'floor', x, 0.0, 0.0), sim_time=False)
+        loop.tick(t + 0.01, int((t + 0.01) * NS))
+    assert learned[0][0] == pytest.approx(3.0) and loop.ctl.distance_m == pytest.approx(0.003)
+    loop.joint_state(0.4, int(0.4 * NS), JOINTS, [0.0, 0.0])   # no new pose this period
+    loop.tick(0.41, int(0.41 * NS))
+    assert loop.counters['stale_pose'] == 1 and len(learned) == 1

@@ -1,5 +1,6 @@
 """The two-process graph: learning end to end, same-seed determinism, STALE and recovery."""
 import json
+import math
 import signal
 import time
 
@@ -112,3 +113,18 @@ def test_simulator_stop_makes_the_learner_stale_then_it_recovers(tmp_path):
     finally:
         kids.close()
         g.close()
+
+
+def test_the_learner_learns_from_the_simulators_odometry(tmp_path):
+    code, _ = graph.run_graph('a', 300, 2, tmp_path, progress=False, domain_id=fresh_domain(),
+                              extra=('-p', 'progress_source:=odometry'))
+    assert code == 0, (tmp_path / 'learner.log').read_text()
+    step, reward, distance = graph.read_steps(tmp_path / 'steps.csv')
+    info = json.loads((tmp_path / 'summary.json').read_text())
+    assert info['steps'] == 300 and not any(info['counters'].values()), info['counters']
+    # Rewards are displacements along x in wheel pulses (pi * 0.03 / 200 m), not whole
+    # pulses; none is clipped in a step of a crawler, so they add up to the distance.
+    assert np.any(reward != np.round(reward))
+    unit_cm = math.pi * 3.0 / 200
+    assert reward.sum() * unit_cm == pytest.approx(distance[-1], abs=1e-3)
+    assert distance[-1] == pytest.approx(info['distance_m'] * 100, abs=1e-3)

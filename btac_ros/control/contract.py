@@ -54,6 +54,10 @@ CLOCK = Topic('/clock', 'rosgraph_msgs/msg/Clock', CLOCK_READER)
 DIAGNOSTICS = Topic('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', DEFAULT)
 REWARD = Topic('~/reward', 'std_msgs/msg/Float64', DEFAULT)         # the learner's, per step
 DISTANCE = Topic('~/distance', 'std_msgs/msg/Float64', DEFAULT)     # metres since the start
+# Progress without a measuring wheel (control.progress): odometry or a pose, stamped.
+ODOM = Topic('odom', 'nav_msgs/msg/Odometry', SENSOR)
+POSE = Topic('pose', 'geometry_msgs/msg/PoseStamped', SENSOR)
+ODOM_FRAME, BASE_FRAME = 'odom', 'base_link'   # the simulator's odometry frames
 
 # The robot's side: what a driver (or the simulator) publishes and subscribes.
 SENSOR_TOPICS = (JOINT_STATES, WHEEL_ENCODER)

@@ -2,8 +2,9 @@
 
 One call of :meth:`LearningController.act` is one control step of sec. 5:
 
-1. reward r_t = encoder pulses since the last step (wrap-around handled), clipped to
-   [reward_min, reward_max] (sec. 5: [-128, 127]);
+1. reward r_t = progress since the last step, clipped to [reward_min, reward_max] (sec. 5:
+   [-128, 127]): the encoder's pulses (wrap-around handled), or a pose's displacement in
+   ``progress_unit`` (:mod:`btac_ros.control.progress`);
 2. state s_{t+1}: the N joint angles as continuous position indices
    i_j = (angle_j - low_j) / (high_j - low_j) * (P_j - 1), coded as u_j = (i_j + 0.5) / P_j in
    the unit box (the same coding as ``btac robot``, :func:`btac_ros.core.agents.state_point`)
@@ -16,15 +17,15 @@ One call of :meth:`LearningController.act` is one control step of sec. 5:
    a = i1 * P_2 + i2) -> target angles -> SafetyFilter (joint limits, optional maximum
    change per step) -> command.
 
-A step without a valid reward (first step, after a sensor gap, a simulator reset or an
-impossible encoder jump) starts a fresh transition: ActorCritic.start(x), no TD update.
+A step without a valid reward (first step, after a sensor gap, a simulator reset, an
+impossible encoder jump or a bad pose) starts a fresh transition: ActorCritic.start(x),
+no TD update.
 """
 import numpy as np
 
-from btac_ros.control.encoder import EncoderTracker
+from btac_ros.control.progress import make_progress, reward_of
 from btac_ros.control.safety import SafetyFilter
 from btac_ros.core.agents import make_agent, make_coder, state_point
-from btac_ros.core.reward import clip_reward
 
 FEATURE_CACHE = 4096  # state points whose features are kept (all 64 of 'commanded' at N = 2)
 
@@ -45,10 +46,10 @@ class LearningController:
         self.rng = np.random.default_rng(cfg.seed)
         self.agent = make_agent(cfg.algorithm, cfg.tree_layout, cfg.positions,
                                 self.coder.n_features, rates=cfg, rng=self.rng)
-        self.encoder = EncoderTracker(cfg.encoder_bits, cfg.max_pulses_per_step)
+        self.progress = make_progress(cfg)
         self.safety = SafetyFilter(self.low, self.high, cfg.max_step_change)
         self.step_count = 0
-        self.distance_pulses = 0
+        self.distance_units = 0  # progress since the start: pulses, or pose units
         self.fresh_starts = 0
         self.command = None
         self.in_transition = False
@@ -91,22 +92,23 @@ class LearningController:
         index = np.unravel_index(int(action), self.positions)
         return np.array([t[i] for t, i in zip(self.target_angles, index)])
 
-    def act(self, count, measured):
-        """Run one control step on encoder ``count`` and ``measured`` angles.
+    def act(self, reading, measured):
+        """Run one control step on a progress ``reading`` and ``measured`` angles.
 
-        Returns (command float64[N], reward or None, pulses or None); reward is None for a
+        ``reading``: the encoder count, or a :class:`~btac_ros.control.progress.Pose`.
+        Returns (command float64[N], reward or None, units or None); reward is None for a
         fresh transition (no TD update).
         """
-        pulses = self.encoder.update(count)
+        units = self.progress.update(reading)
         source = self.command if self.cfg.state == 'commanded' and self.command is not None \
             else measured
         idx, val = self.features(source)
         reward = None
-        if self.in_transition and pulses is not None:
-            reward = clip_reward(pulses, self.cfg.reward_min, self.cfg.reward_max)
+        if self.in_transition and units is not None:
+            reward = reward_of(self.progress, units, self.cfg.reward_min, self.cfg.reward_max)
             action = self.agent.step_trusted(float(reward), idx, val)
             self.step_count += 1
-            self.distance_pulses += pulses
+            self.distance_units += units
         else:
             action = self.agent.start_trusted(idx, val)
             self.in_transition = True
@@ -114,7 +116,7 @@ class LearningController:
         # Departure from the paper: with max_step_change set, the executed target may differ
         # from the sampled action; the eligibility stays that of the sampled action.
         self.command = self.safety(self.action_angles(action), reference=measured)
-        return self.command, reward, pulses
+        return self.command, reward, units
 
     def apply_live(self, cfg):
         """Take the live settings of ``cfg`` (rates, step limit) from the next step on."""
@@ -134,13 +136,13 @@ class LearningController:
         last command need not be where the joints are.
         """
         self.in_transition = False
-        self.encoder.reset()
+        self.progress.reset()
         self.command = None
 
     @property
     def distance_m(self):
-        """Return the distance travelled since the start, from the encoder (m)."""
-        return self.distance_pulses * self.cfg.metres_per_pulse
+        """Return the distance travelled since the start, from the progress measure (m)."""
+        return self.distance_units * self.progress.metres_per_unit
 
     # -- checkpoints ---------------------------------------------------------------------
     def param_shapes(self):
@@ -152,7 +154,7 @@ class LearningController:
         return {'params': self.agent.state_dict(), 'step': self.step_count,
                 'rng_state': self.rng.bit_generator.state,
                 'config_hash': self.cfg.learner_hash(),
-                'extra': {'distance_pulses': np.int64(self.distance_pulses)}}
+                'extra': {'distance_units': np.float64(self.distance_units)}}
 
     def restore(self, ckpt):
         """Load a checkpoint dict from ``load_checkpoint``; the next step starts fresh."""
@@ -163,7 +165,9 @@ class LearningController:
             raise ValueError(f'checkpoint rng_state does not fit this generator: {exc}') \
                 from exc
         self.step_count = ckpt['step']
-        self.distance_pulses = int(ckpt['extra'].get('distance_pulses', 0))
+        extra = ckpt['extra']
+        units = extra.get('distance_units', extra.get('distance_pulses', 0))
+        self.distance_units = int(units) if self.progress.integer else float(units)
         self.interrupt()
 
     def parameters_finite(self):

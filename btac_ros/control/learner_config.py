@@ -11,7 +11,8 @@ import hashlib
 import json
 import math
 
-from btac_ros.control.contract import ENCODER_BITS, MAX_JOINTS, MODES
+from btac_ros.control import progress
+from btac_ros.control.contract import ENCODER_BITS, MAX_JOINTS, MODES, ODOM, POSE
 from btac_ros.core import settings as paper
 from btac_ros.core.agents import ALGORITHMS, estimate_actor_mb, STATE_CODINGS, TREE_LAYOUTS
 from btac_ros.core.state_coding import AUTO_CODING, resolve_coding
@@ -23,6 +24,8 @@ __all__ = ['ConfigError', 'from_values', 'LEARNER_PARAMS', 'LearnerConfig']
 STATE_SOURCES = ('commanded', 'measured')
 _ROBOT = paper.PAPER_ROBOT
 _TASK = paper.PAPER_TASK
+# One wheel pulse (sec. 5: 200 pulses per turn of a 3 cm wheel), the default reward unit.
+PULSE_M = math.pi * _TASK.wheel_diameter / _TASK.pulses_per_rev
 
 
 def _rate_doc(name):
@@ -101,6 +104,17 @@ class LearnerConfig:
     reward_max: int = setting(_TASK.reward_max, paper.doc(paper.RobotTask, 'reward_max'))
     max_pulses_per_step: int = setting(1000, 'a larger encoder change in one step is '
                                              'impossible: rejected, fresh transition')
+    progress_source: str = setting('wheel_encoder', "reward from 'wheel_encoder' pulses "
+                                                    "(sec. 5), 'odometry' (nav_msgs/Odometry) "
+                                                    "or 'pose' (geometry_msgs/PoseStamped)")
+    progress_topic: str = setting('', f"odometry or pose topic ('' = {ODOM.name!r} for "
+                                      f'odometry, {POSE.name!r} for pose)')
+    progress_axis: str = setting('x', "odometry/pose: progress along 'x' or 'y' of the frame, "
+                                      "or 'heading' (the heading at the run's first pose)")
+    progress_unit: float = setting(PULSE_M, 'odometry/pose: metres per reward unit (the '
+                                            "wheel's pulse, so rewards keep its scale)")
+    progress_max_jump: float = setting(0.1, 'odometry/pose: a larger move in one step (m) is '
+                                            'impossible: rejected, fresh transition')
     seed: int = setting(0, 'seed of the policy sampling')
     checkpoint_path: str = setting('', "checkpoint file (.npz); '' = no checkpoints")
     checkpoint_interval: int = setting(500, 'steps between checkpoints (0 = only on '
@@ -131,8 +145,12 @@ class LearnerConfig:
         _choice(self, 'tree_layout', TREE_LAYOUTS)
         _choice(self, 'state_coding', STATE_CODINGS)
         _choice(self, 'state', STATE_SOURCES)
+        _choice(self, 'progress_source', progress.SOURCES)
+        _choice(self, 'progress_axis', progress.AXES)
+        check(isinstance(self.progress_topic, str), 'progress_topic', 'must be a string')
         _positive(self, 'control_period', 'alpha_v', 'alpha_pi', 'wheel_diameter',
-                  'stale_timeout', 'resend_timeout', 'angle_tolerance', 'max_actor_mb')
+                  'stale_timeout', 'resend_timeout', 'angle_tolerance', 'max_actor_mb',
+                  'progress_unit', 'progress_max_jump')
         for name in ('gamma', 'lambda_v', 'lambda_pi'):
             _rate(self, name)
         _int(self, 'pulses_per_rev', 1)
@@ -208,6 +226,14 @@ class LearnerConfig:
         return estimate_actor_mb(self.algorithm, self.tree_layout, self.positions,
                                  coder.n_features, n_active=coder.n_active,
                                  steps=self.max_steps or None)
+
+    @property
+    def progress_topic_name(self):
+        """Return the topic of the progress readings (the encoder's, or odometry's, or pose's)."""
+        if self.progress_source == 'wheel_encoder':
+            return None
+        return self.progress_topic or (ODOM if self.progress_source == 'odometry'
+                                       else POSE).name
 
     @property
     def metres_per_pulse(self):

@@ -25,7 +25,7 @@ import os
 import pathlib
 import time
 
-from btac_ros.control import inputs
+from btac_ros.control import inputs, progress
 from btac_ros.control.contract import JOINT_STATES, WHEEL_ENCODER
 from btac_ros.control.checkpoint import load_checkpoint, remove_stale_temporaries, \
     save_checkpoint
@@ -63,9 +63,11 @@ class LearnerLoop:
         self.send, self.learned, self.log, self.changed = send, learned, log, changed
         self.realtime = cfg.mode == 'realtime'
         self.ctl = LearningController(cfg)
-        self.counters = Counters(COUNTERS)
+        self.pose_source = cfg.progress_source != 'wheel_encoder'
+        self.progress_name = cfg.progress_topic_name or ENC  # the reward's stream
+        self.counters = Counters(COUNTERS + (progress.PROBLEMS if self.pose_source else ()))
         self.throttle = Throttle(THROTTLE)
-        self.watchdog = Watchdog(cfg.stale_timeout)
+        self.watchdog = Watchdog(cfg.stale_timeout, (JS, self.progress_name))
         self.pairer = ObservationPairer()
         self.period = PeriodClock(cfg.control_period)
         self.hold = SampleHold()
@@ -177,10 +179,12 @@ class LearnerLoop:
             self.bad(problem, JS)
             return
         self.watchdog.feed(JS, t0)
-        if count is not None:
+        if count is not None and not self.pose_source:
             # The joint state carries the encoder count: both streams are fresh.
             self.watchdog.feed(ENC, t0)
             self.counts_in_joint_states = True
+        elif self.pose_source:
+            count = None  # the reading is the pose of the same stamp
         if self.realtime:
             kind = self.hold.joint_state(stamp, angles)
             if kind == SampleHold.DUPLICATE:
@@ -195,12 +199,20 @@ class LearnerLoop:
 
     def encoder(self, t0, count, sim_time):
         """Take an encoder reading at wall time ``t0``; ``sim_time``: the learner is on /clock."""
-        self.watchdog.feed(ENC, t0)
+        self.reading(t0, count, sim_time)
+
+    def pose(self, t0, pose, sim_time):
+        """Take a progress pose (:class:`~btac_ros.control.progress.Pose`) at wall time ``t0``."""
+        self.reading(t0, pose, sim_time, pose.stamp)
+
+    def reading(self, t0, value, sim_time, stamp=None):
+        """Take a progress reading (a count or a pose stamped ``stamp``) at wall time ``t0``."""
+        self.watchdog.feed(self.progress_name, t0)
         if self.realtime:
-            self.hold.encoder(count)
+            self.hold.encoder(value)
             self.sensor_tick(t0, sim_time)
             return
-        self.pairer.on_encoder(count)
+        self.pairer.on_encoder(value, stamp)
         self.lockstep_step(t0)
 
     def _time_backwards(self):
@@ -217,10 +229,10 @@ class LearnerLoop:
         obs = self.pairer.pop()
         if obs is None:
             return
-        stamp, angles, count, restarted = obs
+        stamp, angles, reading, restarted = obs
         if restarted:
             self._time_backwards()
-        self._step(angles, count, t0, make_tag(stamp))
+        self._step(angles, reading, t0, make_tag(stamp))
 
     # -- realtime: one step per control period -------------------------------------------
     def clock(self, t0, clock_ns):
@@ -255,7 +267,7 @@ class LearnerLoop:
                 self.period.done(k)
             return
         self.retry = False
-        stamp, angles, count, age = obs
+        stamp, angles, reading, age = obs
         if age > self.period.period_ns or stamp == self.last_obs_stamp:
             # No new data for a whole period: no TD update across the gap.
             self.counters.add('old_observations')
@@ -263,17 +275,16 @@ class LearnerLoop:
         self.last_obs_stamp = stamp
         self.stats.observation_age(age / NS)
         self.period.done(k)
-        self._step(angles, count, t0, label)
+        self._step(angles, reading, t0, label)
 
     # -- one step ------------------------------------------------------------------------
-    def _step(self, angles, count, t0, label):
+    def _step(self, angles, reading, t0, label):
         if self.pending_cfg is not None:
             self._apply_pending()
         ctl = self.ctl
-        jumps = ctl.encoder.jumps
-        command, reward, _ = ctl.act(count, angles)
-        if ctl.encoder.jumps != jumps:
-            self.bad('encoder_jump', ENC)
+        command, reward, _ = ctl.act(reading, angles)
+        if ctl.progress.problem is not None:
+            self.bad(ctl.progress.problem, self.progress_name)
         self.command, self.label = array.array('d', command.tolist()), label
         self.send(self.command, label)
         now = time.monotonic()

@@ -106,6 +106,7 @@ class ObservationPairer:
         self.answered_ns = None
         self._joint = None
         self._count = None
+        self._early = None  # a stamped reading (stamp, value) that came before its joint state
         self._encoder_fresh = False
         self.duplicates = 0
         self.backwards = 0
@@ -126,12 +127,20 @@ class ObservationPairer:
         if self.answered_ns is not None and stamp < self.answered_ns:
             self.backwards += 1
             kind = self.BACKWARDS
+        if count is None and self._early is not None and self._early[0] == stamp:
+            count = self._early[1]  # its stamped reading came first
         self._joint = (stamp, angles, kind, count)
         self._encoder_fresh = False
         return kind
 
-    def on_encoder(self, count):
-        """Record an encoder reading; it completes a pair only after a new joint state."""
+    def on_encoder(self, count, stamp=None):
+        """Record an encoder reading; it completes a pair only after a new joint state.
+
+        ``stamp``: a stamped reading (a pose) completes only the joint state of its stamp.
+        """
+        if stamp is not None and (self._joint is None or self._joint[0] != stamp):
+            self._early = (stamp, count)  # it may come before its joint state
+            return
         self._count = count
         self._encoder_fresh = self._joint is not None
 

@@ -1,25 +1,27 @@
-"""Staleness of the two sensor streams: WAITING -> OK <-> STALE."""
+"""Staleness of the sensor streams (joint states and the progress): WAITING -> OK <-> STALE."""
 from btac_ros.control.contract import SENSOR_TOPICS
+
+STREAMS = tuple(t.name for t in SENSOR_TOPICS)
 
 WAITING, OK, STALE = 'WAITING', 'OK', 'STALE'
 
 
 class Watchdog:
-    """State of the joint-state and encoder feeds on a monotonic clock (s).
+    """State of the sensor feeds on a monotonic clock (s): joint states and the progress.
 
     ``feed(stream, now)`` records a message; ``check(now)`` returns the state: WAITING until
-    both streams have been seen, STALE when either is older than ``timeout``, else OK.
+    every stream has been seen, STALE when one is older than ``timeout``, else OK.
+    ``streams``: the joint states and the encoder by default; odometry or a pose instead of
+    the encoder when the reward comes from them.
     ``check`` also reports whether the state just changed, so the caller can act on the
     edge (stop learning on OK -> STALE, start a fresh transition on STALE -> OK).
     """
 
-    STREAMS = tuple(t.name for t in SENSOR_TOPICS)
-
-    def __init__(self, timeout):
+    def __init__(self, timeout, streams=STREAMS):
         if not timeout > 0:
             raise ValueError(f'timeout must be > 0, got {timeout!r}')
         self.timeout = float(timeout)
-        self.last = dict.fromkeys(self.STREAMS)
+        self.last = dict.fromkeys(streams)
         self.state = WAITING
         self.stale_events = 0
 

@@ -28,6 +28,8 @@ from btac_ros.experiments.args import fail
 from btac_ros.experiments.processes import start, stop
 
 RUN_FILES = ('steps.csv', 'checkpoint.npz', 'summary.json', 'learning_curve.png')
+# --progress: the learner's progress_source (btac_ros.control.progress).
+PROGRESS = {'wheel': 'wheel_encoder', 'odometry': 'odometry'}
 
 
 def add_arguments(parser):
@@ -55,6 +57,9 @@ def add_arguments(parser):
     parser.add_argument('--hosts', type=int, choices=(1, 2), default=1,
                         help='2: simulator and learner on two hosts, network namespaces '
                              'joined by a veth pair (needs root; docs/two_hosts.md) (1)')
+    parser.add_argument('--progress', choices=tuple(PROGRESS), default='wheel',
+                        help="the learner's reward: the measuring 'wheel' (sec. 5) or the "
+                             "simulator's 'odometry' (nav_msgs/Odometry on odom) (wheel)")
     parser.add_argument('--bag', action='store_true',
                         help='record the run as a rosbag2 bag (MCAP) into <out>/bag')
 
@@ -260,7 +265,8 @@ def run(args):
         with hosts.network(args.hosts) as net:
             code, wall = run_graph(args.robot, args.steps, args.seed, args.out, args.realtime,
                                    args.algorithm, args.timeout, not args.no_progress,
-                                   params_file=args.params_file, net=net, bag=args.bag)
+                                   params_file=args.params_file, net=net, bag=args.bag,
+                                   extra=('-p', f'progress_source:={PROGRESS[args.progress]}'))
     except (RuntimeError, TimeoutError) as exc:
         return fail('graph', str(exc))
     out = pathlib.Path(args.out)

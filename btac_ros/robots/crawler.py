@@ -309,6 +309,17 @@ class CrawlerSim:
         pos, orn = pb.getBasePositionAndOrientation(self._body, physicsClientId=self._cid)
         return np.array(pos), np.array(orn)
 
+    def odometry(self):
+        """Return the base's true (position m, quaternion xyzw, linear m/s, angular rad/s).
+
+        The pose is in the world (odom) frame, the twist in the base frame (REP-105).
+        """
+        pos, orn = pb.getBasePositionAndOrientation(self._body, physicsClientId=self._cid)
+        linear, angular = pb.getBaseVelocity(self._body, physicsClientId=self._cid)
+        rotation = np.array(pb.getMatrixFromQuaternion(orn)).reshape(3, 3)  # base -> world
+        return (np.array(pos), np.array(orn), rotation.T @ np.array(linear),
+                rotation.T @ np.array(angular))
+
     def camera_image(self, *, width=320, height=240, yaw=35.0, pitch=-25.0, distance=0.35):
         """Return an RGB image, uint8[height, width, 3], of the robot seen from the left.
 

@@ -1,7 +1,9 @@
 """Learner node: the binary-tree actor-critic learning through ROS 2 topics, N joints.
 
-Subscribes ``joint_states`` (sensor_msgs/JointState, joints matched by name) and
-``wheel_encoder`` (std_msgs/Int32, cumulative pulses), both with sensor-data QoS; publishes
+Subscribes ``joint_states`` (sensor_msgs/JointState, joints matched by name) and the
+progress: ``wheel_encoder`` (std_msgs/Int32, cumulative pulses), or with ``progress_source``
+odometry (nav_msgs/Odometry, ``odom``) or a pose (geometry_msgs/PoseStamped, ``pose``), all
+with sensor-data QoS; publishes
 ``forward_position_controller/commands`` (std_msgs/Float64MultiArray of N targets, reliable),
 per step ``~/reward`` (std_msgs/Float64, clipped pulses) and ``~/distance`` (std_msgs/Float64,
 metres since the start, from the encoder), and ``/diagnostics``. Services
@@ -23,6 +25,7 @@ from btac_ros.control.clocking import NS
 from btac_ros.control.learner_config import LEARNER_PARAMS, LearnerConfig
 from btac_ros.control.learner_loop import LearnerLoop
 from btac_ros.control.lockstep import stamp_ns
+from btac_ros.control.progress import Pose, yaw_of
 
 NAME = c.LEARNER_NODE
 SUMMARY = 'Binary-tree actor-critic learner node (btac_ros).'  # --help (also under -OO)
@@ -60,8 +63,17 @@ class LearnerNode:
         self.diagnostics = DiagnosticsPublisher(node, NAME, self.loop.status)
         self.sub_js = node.create_subscription(JointState, c.JOINT_STATES.name,
                                                self._on_joint_state, SENSOR_QOS)
-        self.sub_enc = node.create_subscription(Int32, c.WHEEL_ENCODER.name, self._on_encoder,
-                                                SENSOR_QOS)
+        self.sub_enc = self.sub_progress = None
+        if cfg.progress_source == 'wheel_encoder':
+            self.sub_enc = node.create_subscription(Int32, c.WHEEL_ENCODER.name,
+                                                    self._on_encoder, SENSOR_QOS)
+        else:
+            from geometry_msgs.msg import PoseStamped
+            from nav_msgs.msg import Odometry
+            odometry = cfg.progress_source == 'odometry'
+            self.sub_progress = node.create_subscription(
+                Odometry if odometry else PoseStamped, cfg.progress_topic_name,
+                self._on_odometry if odometry else self._on_pose, SENSOR_QOS)
         node.create_service(Trigger, c.SAVE_CHECKPOINT, self._srv_save)
         node.create_service(SetBool, c.SET_LEARNING, self._srv_set_learning)
         node.add_on_set_parameters_callback(self._on_set_parameters)
@@ -134,6 +146,18 @@ class LearnerNode:
 
     def _on_encoder(self, msg):
         self.loop.encoder(time.monotonic(), int(msg.data), self.sim_time)
+
+    def _on_odometry(self, msg):
+        self._take_pose(msg.header, msg.pose.pose)
+
+    def _on_pose(self, msg):
+        self._take_pose(msg.header, msg.pose)
+
+    def _take_pose(self, header, pose):
+        p, q = pose.position, pose.orientation
+        self.loop.pose(time.monotonic(), Pose(stamp_ns(header.stamp.sec, header.stamp.nanosec),
+                                              header.frame_id, p.x, p.y,
+                                              yaw_of(q.x, q.y, q.z, q.w)), self.sim_time)
 
     def _on_clock(self, msg):
         self.loop.clock(time.monotonic(), stamp_ns(msg.clock.sec, msg.clock.nanosec))

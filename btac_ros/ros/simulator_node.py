@@ -1,7 +1,9 @@
 """Simulator node: a PyBullet crawler (any robot of ``btac_ros.robots``) behind the topic contract.
 
 Publishes ``joint_states`` (sensor_msgs/JointState, rad, the robot's N joints),
-``wheel_encoder`` (std_msgs/Int32, cumulative pulses wrapped to ``encoder_bits``), ``/clock``
+``wheel_encoder`` (std_msgs/Int32, cumulative pulses wrapped to ``encoder_bits``), ``odom``
+(nav_msgs/Odometry, the body's true pose and twist, frame ``odom``, child ``base_link``,
+stamped as the joint state; only while someone subscribes), ``/clock``
 (lockstep) and ``/diagnostics``; subscribes ``forward_position_controller/commands``
 (std_msgs/Float64MultiArray, N target angles in the order of the robot's joint names).
 Service ``~/reset`` (std_srvs/Trigger).
@@ -36,6 +38,7 @@ class SimulatorNode:
         import dataclasses
         from rclpy.clock import Clock, ClockType
         from rosgraph_msgs.msg import Clock as ClockMsg
+        from nav_msgs.msg import Odometry
         from sensor_msgs.msg import JointState
         from std_msgs.msg import Float64MultiArray, Int32
         from std_srvs.srv import Trigger
@@ -65,6 +68,9 @@ class SimulatorNode:
         # Reliable sensor writers: in lockstep no observation may be lost.
         self.pub_js = node.create_publisher(JointState, c.JOINT_STATES.name, RELIABLE_QOS)
         self.pub_enc = node.create_publisher(Int32, c.WHEEL_ENCODER.name, RELIABLE_QOS)
+        self._odom = Odometry()
+        self._odom.header.frame_id, self._odom.child_frame_id = c.ODOM_FRAME, c.BASE_FRAME
+        self.pub_odom = node.create_publisher(Odometry, c.ODOM.name, RELIABLE_QOS)
         self.sub_cmd = node.create_subscription(Float64MultiArray, c.COMMANDS.name,
                                                 self._on_command, RELIABLE_QOS)
         node.create_service(Trigger, c.RESET, self._srv_reset)
@@ -105,11 +111,26 @@ class SimulatorNode:
         if self.cfg.mode == 'realtime' or self.pub_enc.get_subscription_count():
             # Lockstep: the joint state carries the count; the Int32 only for whoever asks.
             self.pub_enc.publish(self._enc)
+        if self.pub_odom.get_subscription_count():
+            self._publish_odometry()
         if self.cfg.mode == 'lockstep':
             self._clock.clock.sec, self._clock.clock.nanosec = sec, nanosec
             self.pub_clock.publish(self._clock)
             self.gate.published(ns)
             self._last_pub = time.monotonic()
+
+    def _publish_odometry(self):
+        """Publish the body's true pose and twist, stamped as the joint state."""
+        (x, y, z), (qx, qy, qz, qw), v, w = self.sim.odometry()
+        msg = self._odom
+        msg.header.stamp = self._js.header.stamp
+        pose, twist = msg.pose.pose, msg.twist.twist
+        pose.position.x, pose.position.y, pose.position.z = float(x), float(y), float(z)
+        o = pose.orientation
+        o.x, o.y, o.z, o.w = float(qx), float(qy), float(qz), float(qw)
+        twist.linear.x, twist.linear.y, twist.linear.z = map(float, v)
+        twist.angular.x, twist.angular.y, twist.angular.z = map(float, w)
+        self.pub_odom.publish(msg)
 
     def _on_idle(self):
         if time.monotonic() - self._last_pub >= self.cfg.idle_republish:

@@ -104,7 +104,7 @@ class LearnerConfig:
     reward_max: int = setting(_TASK.reward_max, paper.doc(paper.RobotTask, 'reward_max'))
     max_pulses_per_step: int = setting(1000, 'a larger encoder change in one step is '
                                              'impossible: rejected, fresh transition')
-    progress_source: str = setting('wheel_encoder', "reward from 'wheel_encoder' pulses "
+    progress_source: str = setting(progress.WHEEL, f'reward from {progress.WHEEL!r} pulses '
                                                     "(sec. 5), 'odometry' (nav_msgs/Odometry) "
                                                     "or 'pose' (geometry_msgs/PoseStamped)")
     progress_topic: str = setting('', f"odometry or pose topic ('' = {ODOM.name!r} for "
@@ -230,9 +230,9 @@ class LearnerConfig:
     @property
     def progress_topic_name(self):
         """Return the topic of the progress readings (the encoder's, or odometry's, or pose's)."""
-        if self.progress_source == 'wheel_encoder':
+        if self.progress_source == progress.WHEEL:
             return None
-        return self.progress_topic or (ODOM if self.progress_source == 'odometry'
+        return self.progress_topic or (ODOM if self.progress_source == progress.ODOMETRY
                                        else POSE).name
 
     @property

@@ -63,7 +63,7 @@ class LearnerLoop:
         self.send, self.learned, self.log, self.changed = send, learned, log, changed
         self.realtime = cfg.mode == 'realtime'
         self.ctl = LearningController(cfg)
-        self.pose_source = cfg.progress_source != 'wheel_encoder'
+        self.pose_source = cfg.progress_source != progress.WHEEL
         self.progress_name = cfg.progress_topic_name or ENC  # the reward's stream
         self.counters = Counters(COUNTERS + (progress.PROBLEMS if self.pose_source else ()))
         self.throttle = Throttle(THROTTLE)

@@ -20,10 +20,13 @@ and never reaches the learner as a reward.
 from dataclasses import dataclass
 import math
 
+from btac_ros.control.contract import POSE as POSE_TOPIC, WHEEL_ENCODER
 from btac_ros.control.encoder import EncoderTracker
 from btac_ros.core.reward import clip_reward
 
-SOURCES = ('wheel_encoder', 'odometry', 'pose')
+# progress_source values: the wheel_encoder topic's pulses, odometry, a pose topic.
+WHEEL, ODOMETRY, POSE = WHEEL_ENCODER.name, 'odometry', POSE_TOPIC.name
+SOURCES = (WHEEL, ODOMETRY, POSE)
 AXES = ('x', 'y', 'heading')
 
 # Problem codes (counter names on /diagnostics) of a pose that gives no reward.
@@ -127,6 +130,6 @@ def reward_of(progress, units, low, high):
 
 def make_progress(cfg):
     """Return the progress measure of a LearnerConfig."""
-    if cfg.progress_source == 'wheel_encoder':
+    if cfg.progress_source == WHEEL:
         return WheelProgress(cfg.encoder_bits, cfg.max_pulses_per_step, cfg.metres_per_pulse)
     return PoseProgress(cfg.progress_axis, cfg.progress_unit, cfg.progress_max_jump)

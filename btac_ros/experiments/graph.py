@@ -23,13 +23,14 @@ import time
 
 import numpy as np
 
+from btac_ros.control import progress
 from btac_ros.experiments import record
 from btac_ros.experiments.args import fail
 from btac_ros.experiments.processes import start, stop
 
 RUN_FILES = ('steps.csv', 'checkpoint.npz', 'summary.json', 'learning_curve.png')
 # --progress: the learner's progress_source (btac_ros.control.progress).
-PROGRESS = {'wheel': 'wheel_encoder', 'odometry': 'odometry'}
+PROGRESS = {'wheel': progress.WHEEL, 'odometry': progress.ODOMETRY}
 
 
 def add_arguments(parser):

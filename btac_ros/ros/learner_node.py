@@ -25,6 +25,7 @@ from btac_ros.control.clocking import NS
 from btac_ros.control.learner_config import LEARNER_PARAMS, LearnerConfig
 from btac_ros.control.learner_loop import LearnerLoop
 from btac_ros.control.lockstep import stamp_ns
+from btac_ros.control import progress
 from btac_ros.control.progress import Pose, yaw_of
 
 NAME = c.LEARNER_NODE
@@ -64,13 +65,13 @@ class LearnerNode:
         self.sub_js = node.create_subscription(JointState, c.JOINT_STATES.name,
                                                self._on_joint_state, SENSOR_QOS)
         self.sub_enc = self.sub_progress = None
-        if cfg.progress_source == 'wheel_encoder':
+        if cfg.progress_source == progress.WHEEL:
             self.sub_enc = node.create_subscription(Int32, c.WHEEL_ENCODER.name,
                                                     self._on_encoder, SENSOR_QOS)
         else:
             from geometry_msgs.msg import PoseStamped
             from nav_msgs.msg import Odometry
-            odometry = cfg.progress_source == 'odometry'
+            odometry = cfg.progress_source == progress.ODOMETRY
             self.sub_progress = node.create_subscription(
                 Odometry if odometry else PoseStamped, cfg.progress_topic_name,
                 self._on_odometry if odometry else self._on_pose, SENSOR_QOS)

@@ -41,6 +41,9 @@ setup(
     extras_require={
         # `btac sweep` / `btac robot --executor ray`: runs on a Ray cluster (optional).
         'cluster': ['ray>=2.40,<3'],
+        # Other agents on the same robot (docs/gymnasium.md): Stable-Baselines3 through
+        # btac_ros.gym.RosRobotEnv. Not in [test]: its torch wheels are too big for CI.
+        'peers': ['stable-baselines3>=2.3,<3'],
         # ROS 2 Jazzy from PyPI wheels; skipped where ROS 2 is already installed.
         'ros': [
             'ros-jazzy-rclpy>=7.1.6,<7.2',

@@ -52,7 +52,7 @@ def run(mode, periods, driver_args, params, folder):
                         str(60 + periods * 0.3), *driver_args], env=env, check=True,
                        timeout=120 + periods * 0.3)
     finally:
-        from btac_ros.experiments.processes import stop
+        from btac_ros.control.processes import stop
         stop(proc)
     return (json.loads((folder / 'result.json').read_text()),
             json.loads((folder / 'summary.json').read_text()))

@@ -28,7 +28,8 @@ import sys
 import tempfile
 import time
 
-from btac_ros.experiments import graph, processes
+from btac_ros.control import processes
+from btac_ros.experiments import graph
 
 HERE = pathlib.Path(__file__).resolve().parent
 

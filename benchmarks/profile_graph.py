@@ -19,7 +19,8 @@ import subprocess
 import sys
 import time
 
-from btac_ros.experiments import graph, processes
+from btac_ros.control import processes
+from btac_ros.experiments import graph
 
 PER_STEP = {  # node -> (label, frame pattern) of the per-step work shown inclusively
     'simulator': [('command callback', r'SimulatorNode\._on_command'),

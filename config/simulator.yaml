@@ -19,3 +19,5 @@ simulator:
     encoder_bits: 32
     # lockstep: wall-clock s between re-publications of the last observation when idle
     idle_republish: 0.5
+    # joint position indices of the start pose at the next ~/reset (empty: drawn with the seed) [live]
+    start_index: []

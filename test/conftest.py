@@ -65,5 +65,5 @@ def pytest_runtest_makereport(item, call):
 
 
 def pytest_sessionfinish(session):
-    from btac_ros.experiments.processes import remove_stale_shm
+    from btac_ros.control.processes import remove_stale_shm
     remove_stale_shm()

@@ -4,7 +4,7 @@ import subprocess
 import sys
 import time
 
-from btac_ros.experiments import processes
+from btac_ros.control import processes
 
 SEGMENT = 'fastrtps_0123456789abcdef'
 

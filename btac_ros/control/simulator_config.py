@@ -29,6 +29,8 @@ class SimulatorConfig:
     encoder_bits: int = setting(32, 'emulated counter width of wheel_encoder: 16 or 32')
     idle_republish: float = setting(0.5, 'lockstep: wall-clock s between re-publications of '
                                          'the last observation when idle')
+    start_index: tuple = setting((), 'joint position indices of the start pose at the next '
+                                     '~/reset (empty: drawn with the seed)', live=True)
 
     def __post_init__(self):
         check(self.robot in ROBOTS, 'robot',
@@ -49,8 +51,20 @@ class SimulatorConfig:
               f'{self.servo_speed!r}')
         check(isinstance(self.seed, int) and not isinstance(self.seed, bool)
               and self.seed >= 0, 'seed', f'must be an integer >= 0, got {self.seed!r}')
+        object.__setattr__(self, 'start_index', check_start_index(self.start_index,
+                                                                  model(self.robot)))
         check(self.encoder_bits in (16, 32) and not isinstance(self.encoder_bits, bool),
               'encoder_bits', f'must be one of 16, 32, got {self.encoder_bits!r}')
+
+
+def check_start_index(index, robot_model):
+    """Return ``index`` as a tuple of N position indices (or empty); ConfigError if bad."""
+    index = tuple(index or ())
+    n, p = len(robot_model.joint_names), robot_model.servo.positions
+    check(not index or (len(index) == n and all(
+        isinstance(i, int) and not isinstance(i, bool) and 0 <= i < p for i in index)),
+        'start_index', f'must be empty or {n} integers in 0..{p - 1}, got {list(index)}')
+    return index
 
 
 SIMULATOR_PARAMS = param_table(SimulatorConfig)

@@ -26,7 +26,7 @@ import numpy as np
 from btac_ros.control import progress
 from btac_ros.experiments import record
 from btac_ros.experiments.args import fail
-from btac_ros.experiments.processes import start, stop
+from btac_ros.control.processes import start, stop
 
 RUN_FILES = ('steps.csv', 'checkpoint.npz', 'summary.json', 'learning_curve.png')
 # --progress: the learner's progress_source (btac_ros.control.progress).

@@ -74,6 +74,8 @@ class SimulatorNode:
         self.sub_cmd = node.create_subscription(Float64MultiArray, c.COMMANDS.name,
                                                 self._on_command, RELIABLE_QOS)
         node.create_service(Trigger, c.RESET, self._srv_reset)
+        self.start_index = cfg.start_index
+        node.add_on_set_parameters_callback(self._on_set_parameters)
         self.diagnostics = DiagnosticsPublisher(node, NAME, self.status)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         if cfg.mode == 'lockstep':
@@ -173,8 +175,23 @@ class SimulatorNode:
             self._cpu_last, self._cpu_steps = cpu, self.steps - 1
         self._publish()
 
+    def _on_set_parameters(self, params):
+        """Take a new ``start_index`` (the only live parameter) for the next reset."""
+        from rcl_interfaces.msg import SetParametersResult
+        from btac_ros.control.simulator_config import check_start_index
+        from btac_ros.core.settings import ConfigError
+        from btac_ros.robots.models import model
+        from btac_ros.ros.params import plain
+        for p in params:
+            if p.name == 'start_index':
+                try:
+                    self.start_index = check_start_index(plain(p.value), model(self.cfg.robot))
+                except ConfigError as exc:
+                    return SetParametersResult(successful=False, reason=str(exc))
+        return SetParametersResult(successful=True)
+
     def _srv_reset(self, request, response):
-        self.sim.reset()
+        self.sim.reset(start_index=self.start_index or None)
         self.counters.add('resets')
         if self.cfg.mode == 'realtime':
             self._wall0 = time.monotonic()

@@ -1,0 +1,184 @@
+"""RosRobotEnv: a Gymnasium env over the robot contract, against the simulator node."""
+import os
+import signal
+import sys
+import time
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from btac_ros.control import processes
+from btac_ros.robots.envs import CrawlerEnv
+from ros_helpers import child_env, fresh_domain, node_argv
+
+pytestmark = pytest.mark.timeout(180)
+
+
+@pytest.fixture
+def domain(tmp_path, monkeypatch):
+    """Give the env and its simulator a domain and log folder of this test's own."""
+    env = child_env(fresh_domain(), tmp_path)
+    for key in ('ROS_DOMAIN_ID', 'ROS_LOG_DIR'):
+        monkeypatch.setenv(key, env[key])
+    return tmp_path
+
+
+def ros_env(robot='a', **kw):
+    from btac_ros.gym import RosRobotEnv
+    return RosRobotEnv(robot, **kw)
+
+
+@pytest.mark.parametrize('robot', ['a', 'c'])
+def test_rewards_equal_the_in_process_env_for_the_same_seed_and_actions(domain, robot):
+    env, ref = ros_env(robot, seed=0, log_dir=domain), CrawlerEnv(robot)
+    try:
+        obs, _ = env.reset(seed=11)
+        obs_ref, _ = ref.reset(seed=11)
+        np.testing.assert_array_equal(obs, obs_ref)
+        rng = np.random.default_rng(3)
+        rewards, expected = [], []
+        for _ in range(500):
+            action = int(rng.integers(env.action_space.n))
+            obs, reward, terminated, truncated, info = env.step(action)
+            obs_ref, reward_ref, *_ = ref.step(action)
+            np.testing.assert_array_equal(obs, obs_ref)
+            rewards.append(reward)
+            expected.append(reward_ref)
+            assert not terminated and not truncated and not info['stale']
+        assert rewards == expected and any(rewards)   # exactly, step by step
+    finally:
+        env.close()
+        ref.close()
+
+
+def test_it_passes_the_gymnasium_env_checker(domain):
+    from gymnasium.utils.env_checker import check_env
+    env = ros_env('a', action='multi', obs='angle', log_dir=domain)
+    try:
+        check_env(env, skip_render_check=True)
+    finally:
+        env.close()
+
+
+def test_registered_id_and_bad_actions(domain):
+    import btac_ros.gym as bgym
+    env = gym.make(bgym.ENV_ID, robot='a', log_dir=domain)
+    try:
+        env.reset(seed=0)
+        for bad in (64, -1, 2.5, [1, 2]):
+            with pytest.raises(ValueError, match='not in Discrete'):
+                env.step(bad)
+        assert env.step(9)[4]['stale'] is False           # still usable after bad actions
+    finally:
+        env.close()
+
+
+def scripted(obs, t):
+    """Act as a small scripted agent: joint 1 sweeps, joint 2 alternates."""
+    return [t % 8, 7 * (t // 2 % 2)]
+
+
+def test_a_random_and_a_scripted_agent_through_the_contract(domain):
+    env = ros_env('a', action='multi', log_dir=domain)
+    try:
+        for agent in (lambda obs, t: env.action_space.sample(), scripted):
+            obs, info = env.reset(seed=2)
+            first, pulses = info['encoder_count'], 0
+            for t in range(60):
+                obs, reward, _, truncated, info = env.step(agent(obs, t))
+                assert env.observation_space.contains(obs) and not truncated
+                assert reward == max(-128, min(127, info['pulses']))
+                pulses += info['pulses']
+            # The counter's total moved by the unclipped pulses of the episode.
+            assert info['encoder_count'] == first + pulses
+    finally:
+        env.close()
+
+
+def test_a_vector_of_two_namespaced_robots_matches_two_in_process_envs(domain):
+    from btac_ros.gym import make_vector
+    vec = make_vector(2, robot='a', log_dir=domain)
+    refs = [CrawlerEnv('a'), CrawlerEnv('a')]
+    try:
+        vec.reset(seed=20)
+        for i, ref in enumerate(refs):
+            ref.reset(seed=20 + i)                          # SyncVectorEnv seeds env i with 20 + i
+        rng = np.random.default_rng(0)
+        for _ in range(30):
+            actions = rng.integers(64, size=2)
+            _, rewards, _, _, _ = vec.step(actions)
+            expected = [ref.step(int(a))[1] for ref, a in zip(refs, actions)]
+            assert list(rewards) == expected
+        names = {e.unwrapped.node.get_namespace() for e in vec.envs}
+        assert names == {'/robot0', '/robot1'}
+    finally:
+        vec.close()
+        for ref in refs:
+            ref.close()
+
+
+def test_a_stalled_simulator_truncates_with_stale_and_never_hangs(domain):
+    env = ros_env('a', timeout=1.5, log_dir=domain)
+    try:
+        env.reset(seed=0)
+        env.step(3)
+        os.killpg(env._proc.pid, signal.SIGSTOP)            # the simulator stops answering
+        try:
+            start = time.monotonic()
+            _, reward, terminated, truncated, info = env.step(4)
+            waited = time.monotonic() - start
+        finally:
+            os.killpg(env._proc.pid, signal.SIGCONT)
+        assert truncated and not terminated and info['stale'] and reward == 0.0
+        assert info['resent'] >= 1 and 1.5 <= waited < 10.0
+    finally:
+        env.close()
+
+
+def test_no_robot_is_a_timeout_that_names_the_topics(domain):
+    start = time.monotonic()
+    with pytest.raises(TimeoutError, match='joint_states'):
+        ros_env('a', launch_simulator=False, timeout=1.0)
+    assert time.monotonic() - start < 10.0
+
+
+def test_realtime_mode_steps_once_per_control_period(domain):
+    argv = node_argv('simulator_node', mode='realtime', robot='a')
+    sim = processes.start(argv, dict(os.environ), domain / 'simulator.log')
+    try:
+        env = ros_env('a', mode='realtime', launch_simulator=False, timeout=20.0)
+        try:
+            env.reset()
+            start = time.monotonic()
+            for _ in range(10):
+                obs, reward, _, truncated, info = env.step(int(env.action_space.sample()))
+                assert not truncated and reward == int(reward)
+            period = (time.monotonic() - start) / 10
+            assert period == pytest.approx(0.2, abs=0.06), period
+        finally:
+            env.close()
+    finally:
+        processes.stop(sim)
+
+
+@pytest.mark.skipif('stable_baselines3' not in sys.modules and
+                    __import__('importlib').util.find_spec('stable_baselines3') is None,
+                    reason='stable-baselines3 is not installed (pip install -e .[peers])')
+def test_the_docs_sb3_example_runs(domain):
+    from stable_baselines3 import PPO
+    env = ros_env('c', action='multi', log_dir=domain, max_episode_steps=64)
+    try:
+        model = PPO('MlpPolicy', env, n_steps=64, batch_size=32, seed=0, verbose=0)
+        model.learn(total_timesteps=128)
+    finally:
+        env.close()
+
+
+def test_importing_btac_ros_gym_registers_the_id_without_loading_rclpy():
+    import subprocess
+    code = ('import sys, gymnasium, btac_ros.gym as g; '
+            'print(g.ENV_ID in gymnasium.registry, "rclpy" in sys.modules)')
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                         timeout=60)
+    assert out.stdout.split() == ['True', 'False'], out.stderr

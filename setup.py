@@ -37,6 +37,9 @@ setup(
         'smbus2>=0.5,<0.7',
         'gpiozero>=2.0,<2.1',
         'pyserial>=3.5,<3.6',
+        # The marker tracker (btac_ros.vision): OpenCV's ArUco detector and solvePnP, the
+        # standard for fiducial markers, rather than a detector of our own; headless build.
+        'opencv-python-headless>=4.8,<6',
     ],
     extras_require={
         # `btac sweep` / `btac robot --executor ray`: runs on a Ray cluster (optional).
@@ -72,6 +75,7 @@ setup(
             'simulator = btac_ros.ros.simulator_node:main',
             'servo_driver = btac_ros.ros.servo_driver_node:main',
             'recorder = btac_ros.ros.recorder_node:main',
+            'marker_tracker = btac_ros.ros.marker_tracker_node:main',
             'btac = btac_ros.cli:main',
         ],
     },

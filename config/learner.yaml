@@ -61,6 +61,8 @@ learner:
     progress_unit: 0.00047123889803846896
     # odometry/pose: a larger move in one step (m) is impossible: rejected, fresh transition
     progress_max_jump: 0.1
+    # odometry/pose: a jump at least this long (m) is the robot carried back into view: counted as a reposition, not as bad input
+    progress_reposition: 0.25
     # seed of the policy sampling
     seed: 0
     # checkpoint file (.npz); '' = no checkpoints

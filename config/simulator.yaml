@@ -21,3 +21,11 @@ simulator:
     idle_republish: 0.5
     # joint position indices of the start pose at the next ~/reset (empty: drawn with the seed) [live]
     start_index: []
+    # publish camera/image_raw and camera/camera_info of a fixed camera over a marked floor area (rendered only while subscribed)
+    camera: false
+    # the marked area x0, y0, x1, y1 (m): floor markers at its corners, the camera over it
+    camera_area: [-0.15, -0.3, 0.65, 0.3]
+    # camera: carry the robot back to the area centre when it has left the area, between two control periods
+    carry_back: true
+    # camera: log the body's true position per observation (stamp_ns,x,y); '' = none
+    truth_csv: ''

@@ -21,8 +21,9 @@ def test_generated_yaml_holds_the_dataclass_defaults():
     from btac_ros.control.learner_config import LearnerConfig
     from btac_ros.control.driver_config import ServoDriverConfig
     from btac_ros.control.simulator_config import SimulatorConfig
+    from btac_ros.control.tracker_config import TrackerConfig
     for node, cls in (('learner', LearnerConfig), ('simulator', SimulatorConfig),
-                      ('servo_driver', ServoDriverConfig)):
+                      ('servo_driver', ServoDriverConfig), ('marker_tracker', TrackerConfig)):
         ros = yaml.safe_load((ROOT / 'config' / f'{node}.yaml').read_text())[node][
             'ros__parameters']
         fields = {f.name: list(f.default) if isinstance(f.default, tuple) else f.default

@@ -203,3 +203,19 @@ def test_realtime_learns_from_the_newest_pose_and_counts_a_stale_one():
     loop.joint_state(0.4, int(0.4 * NS), JOINTS, [0.0, 0.0])   # no new pose this period
     loop.tick(0.41, int(0.41 * NS))
     assert loop.counters['stale_pose'] == 1 and len(learned) == 1
+
+
+def test_lockstep_answers_an_observation_whose_pose_never_comes():
+    from btac_ros.control.progress import Pose
+    loop, sent, learned, _ = make(progress_source='pose', resend_timeout=0.2)
+    loop.ready = True
+    for k in range(2):
+        loop.joint_state(k * 0.1, k * NS, JOINTS, [0.0, 0.0])
+        loop.pose(k * 0.1, Pose(k * NS, 'floor', 0.001 * k, 0.0, 0.0), False)
+    assert len(sent) == 2 and len(learned) == 1
+    loop.joint_state(0.3, 2 * NS, JOINTS, [0.0, 0.0])       # a frame without the marker
+    loop.watch(0.35, False)
+    assert len(sent) == 2                                   # still waiting for the pose
+    loop.watch(0.45, False)
+    assert sent[-1][1] == make_tag(2 * NS) and loop.counters['missing_pose'] == 1
+    assert len(learned) == 1                                # no reward: a fresh transition

@@ -83,8 +83,12 @@ def test_the_controller_learns_from_a_pose_and_counts_its_distance_in_metres():
     assert reward is None                                  # fresh transition
     _, reward, units = ctl.act(pose(0.2, 0.004, 0.0), (0.0, 0.0))
     assert reward == pytest.approx(4.0) and ctl.distance_m == pytest.approx(0.004)
-    _, reward, _ = ctl.act(pose(0.4, 0.5, 0.0), (0.0, 0.0))  # a jump: no reward
+    _, reward, _ = ctl.act(pose(0.4, 0.2, 0.0), (0.0, 0.0))  # a jump: no reward
     assert reward is None and ctl.progress.problem == pg.POSE_JUMP
+    _, reward, _ = ctl.act(pose(0.6, 0.9, 0.0), (0.0, 0.0))  # carried back into view
+    assert reward is None and ctl.progress.problem == pg.REPOSITION
+    _, reward, _ = ctl.act(None, (0.0, 0.0))                 # no pose came: fresh start
+    assert reward is None and ctl.progress.problem == pg.MISSING_POSE
     assert ctl.distance_m == pytest.approx(0.004)
 
 

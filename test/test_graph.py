@@ -117,7 +117,7 @@ def test_simulator_stop_makes_the_learner_stale_then_it_recovers(tmp_path):
 
 def test_the_learner_learns_from_the_simulators_odometry(tmp_path):
     code, _ = graph.run_graph('a', 300, 2, tmp_path, progress=False, domain_id=fresh_domain(),
-                              extra=('-p', 'progress_source:=odometry'))
+                              source='odometry')
     assert code == 0, (tmp_path / 'learner.log').read_text()
     step, reward, distance = graph.read_steps(tmp_path / 'steps.csv')
     info = json.loads((tmp_path / 'summary.json').read_text())

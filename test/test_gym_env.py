@@ -139,7 +139,7 @@ def test_a_stalled_simulator_truncates_with_stale_and_never_hangs(domain):
 def test_no_robot_is_a_timeout_that_names_the_topics(domain):
     start = time.monotonic()
     with pytest.raises(TimeoutError, match='joint_states'):
-        ros_env('a', launch_simulator=False, timeout=1.0)
+        ros_env('a', launch_simulator=False, start_timeout=1.0)
     assert time.monotonic() - start < 10.0
 
 

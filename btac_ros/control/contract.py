@@ -58,6 +58,11 @@ DISTANCE = Topic('~/distance', 'std_msgs/msg/Float64', DEFAULT)     # metres sin
 ODOM = Topic('odom', 'nav_msgs/msg/Odometry', SENSOR)
 POSE = Topic('pose', 'geometry_msgs/msg/PoseStamped', SENSOR)
 ODOM_FRAME, BASE_FRAME = 'odom', 'base_link'   # the simulator's odometry frames
+# A camera over the floor (the simulator's, or a real one) and the marker tracker's frame.
+CAMERA_IMAGE = Topic('camera/image_raw', 'sensor_msgs/msg/Image', SENSOR)
+CAMERA_INFO = Topic('camera/camera_info', 'sensor_msgs/msg/CameraInfo', SENSOR)
+FLOOR_FRAME = 'floor'
+TRACKER_NODE = 'marker_tracker'
 
 # The robot's side: what a driver (or the simulator) publishes and subscribes.
 SENSOR_TOPICS = (JOINT_STATES, WHEEL_ENCODER)

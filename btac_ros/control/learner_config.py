@@ -115,6 +115,9 @@ class LearnerConfig:
                                             "wheel's pulse, so rewards keep its scale)")
     progress_max_jump: float = setting(0.1, 'odometry/pose: a larger move in one step (m) is '
                                             'impossible: rejected, fresh transition')
+    progress_reposition: float = setting(0.25, 'odometry/pose: a jump at least this long (m) '
+                                               'is the robot carried back into view: counted '
+                                               'as a reposition, not as bad input')
     seed: int = setting(0, 'seed of the policy sampling')
     checkpoint_path: str = setting('', "checkpoint file (.npz); '' = no checkpoints")
     checkpoint_interval: int = setting(500, 'steps between checkpoints (0 = only on '
@@ -150,7 +153,7 @@ class LearnerConfig:
         check(isinstance(self.progress_topic, str), 'progress_topic', 'must be a string')
         _positive(self, 'control_period', 'alpha_v', 'alpha_pi', 'wheel_diameter',
                   'stale_timeout', 'resend_timeout', 'angle_tolerance', 'max_actor_mb',
-                  'progress_unit', 'progress_max_jump')
+                  'progress_unit', 'progress_max_jump', 'progress_reposition')
         for name in ('gamma', 'lambda_v', 'lambda_pi'):
             _rate(self, name)
         _int(self, 'pulses_per_rev', 1)

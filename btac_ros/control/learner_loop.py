@@ -80,6 +80,7 @@ class LearnerLoop:
         self.last_checkpoint_step = None
         self.pending_cfg = None  # live parameter changes, taken at the next step
         self.retry = False  # a due period found no usable data: sensors may trigger it
+        self.waiting_since = None  # lockstep: wall time a joint state began to wait for its pose
         self.last_obs_stamp = None
         self.command = None  # the last command sent (array.array) and its label
         self.label = ''
@@ -195,6 +196,7 @@ class LearnerLoop:
         if self.pairer.on_joint_state(stamp, angles, count) == ObservationPairer.DUPLICATE:
             self.counters.add('duplicate_joint_states')
             return
+        self.waiting_since = t0
         self.lockstep_step(t0)
 
     def encoder(self, t0, count, sim_time):
@@ -229,6 +231,7 @@ class LearnerLoop:
         obs = self.pairer.pop()
         if obs is None:
             return
+        self.waiting_since = None
         stamp, angles, reading, restarted = obs
         if restarted:
             self._time_backwards()
@@ -283,8 +286,13 @@ class LearnerLoop:
             self._apply_pending()
         ctl = self.ctl
         command, reward, _ = ctl.act(reading, angles)
-        if ctl.progress.problem is not None:
-            self.bad(ctl.progress.problem, self.progress_name)
+        problem = ctl.progress.problem
+        if problem in progress.NOT_BAD:
+            self.counters.add(problem)
+            self.log.info(f'{self.progress_name}: {problem} (a jump of at least '
+                          f'{self.cfg.progress_reposition} m): fresh transition')
+        elif problem is not None:
+            self.bad(problem, self.progress_name)
         self.command, self.label = array.array('d', command.tolist()), label
         self.send(self.command, label)
         now = time.monotonic()
@@ -336,6 +344,14 @@ class LearnerLoop:
     def watch(self, now, sim_time):
         """Run the wall-clock watch (every few tens of ms): watchdog, retries, re-sends."""
         state = self.watch_state(now)
+        if (self.pose_source and self.waiting_since is not None and self.ready
+                and now - self.waiting_since > self.cfg.resend_timeout / 2):
+            # Lockstep: the observation's pose never came (a frame without the marker):
+            # answer the observation without it, a fresh transition.
+            obs = self.pairer.pop_unpaired()
+            self.waiting_since = None
+            if obs is not None:
+                self._step(obs[1], None, now, make_tag(obs[0]))
         if self.retry and state == OK and self.realtime:
             self.sensor_tick(now, sim_time)  # data back after a hold: step the current period
         if (not self.realtime and self.command_sent_at is not None

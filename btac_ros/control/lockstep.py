@@ -144,6 +144,20 @@ class ObservationPairer:
         self._count = count
         self._encoder_fresh = self._joint is not None
 
+    def pop_unpaired(self):
+        """Return the waiting joint state as (stamp, angles, None, restarted), or None.
+
+        For a reading that never comes (a camera frame without the marker): the observation
+        is answered without it.
+        """
+        if self._joint is None:
+            return None
+        stamp, angles, kind, _ = self._joint
+        self._joint = None
+        self._encoder_fresh = False
+        self.answered_ns = stamp
+        return stamp, angles, None, kind == self.BACKWARDS
+
     def pop(self):
         """Return (stamp, angles, count, restarted) once a pair is complete, else None."""
         if self._joint is None:

@@ -13,7 +13,9 @@ reward is its progress in reward units, clipped:
 
 ``update(reading)`` returns the units since the last reading, or None: no baseline yet, or
 a reading that must not become a reward (counted under ``problem``: a frame change, time
-going backwards, a jump larger than ``max_jump`` m, a non-finite pose, a stale pose). The
+going backwards, a jump larger than ``max_jump`` m, a non-finite pose, a stale pose, no pose
+at all; a jump of ``reposition`` m or more is the robot carried back into a camera's view,
+counted as a reposition, not as bad input). The
 reading then becomes the new baseline (or is dropped), so one glitch costs one transition
 and never reaches the learner as a reward.
 """
@@ -35,8 +37,12 @@ FRAME_CHANGE = 'frame_change'
 POSE_BACKWARDS = 'pose_time_backwards'
 POSE_JUMP = 'pose_jump'
 STALE_POSE = 'stale_pose'
+MISSING_POSE = 'missing_pose'   # lockstep: no pose came for the observation
+REPOSITION = 'repositions'      # carried back into view: a jump of progress_reposition m or more
 ENCODER_JUMP = 'encoder_jump'
-PROBLEMS = (NON_FINITE_POSE, FRAME_CHANGE, POSE_BACKWARDS, POSE_JUMP, STALE_POSE)
+PROBLEMS = (NON_FINITE_POSE, FRAME_CHANGE, POSE_BACKWARDS, POSE_JUMP, STALE_POSE, MISSING_POSE,
+            REPOSITION)
+NOT_BAD = (REPOSITION,)         # counted, but not bad input
 
 
 @dataclass(frozen=True)
@@ -82,12 +88,13 @@ class PoseProgress:
 
     integer = False
 
-    def __init__(self, axis, unit, max_jump):
+    def __init__(self, axis, unit, max_jump, reposition=math.inf):
         if axis not in AXES:
             raise ValueError(f'axis must be one of {AXES}, got {axis!r}')
         if not (unit > 0 and max_jump > 0):
             raise ValueError(f'unit and max_jump must be > 0, got {unit!r}, {max_jump!r}')
         self.axis, self.metres_per_unit, self.max_jump = axis, float(unit), float(max_jump)
+        self.reposition = float(reposition)
         self.direction = {'x': (1.0, 0.0), 'y': (0.0, 1.0)}.get(axis)  # heading: first pose
         self.previous = None
         self.problem = None
@@ -99,6 +106,10 @@ class PoseProgress:
     def update(self, pose):
         """Return the units moved along the axis since the last pose, or None (``problem``)."""
         self.problem = None
+        if pose is None:
+            self.problem = MISSING_POSE
+            self.previous = None
+            return None
         if not all(map(math.isfinite, (pose.x, pose.y, pose.yaw))):
             self.problem = NON_FINITE_POSE
             return None
@@ -113,8 +124,12 @@ class PoseProgress:
             self.problem = POSE_BACKWARDS
         elif pose.stamp == previous.stamp:
             self.problem = STALE_POSE
-        elif math.hypot(pose.x - previous.x, pose.y - previous.y) > self.max_jump:
-            self.problem = POSE_JUMP
+        else:
+            jump = math.hypot(pose.x - previous.x, pose.y - previous.y)
+            if jump >= self.reposition:
+                self.problem = REPOSITION
+            elif jump > self.max_jump:
+                self.problem = POSE_JUMP
         if self.problem is not None:
             return None
         dx, dy = pose.x - previous.x, pose.y - previous.y
@@ -132,4 +147,5 @@ def make_progress(cfg):
     """Return the progress measure of a LearnerConfig."""
     if cfg.progress_source == WHEEL:
         return WheelProgress(cfg.encoder_bits, cfg.max_pulses_per_step, cfg.metres_per_pulse)
-    return PoseProgress(cfg.progress_axis, cfg.progress_unit, cfg.progress_max_jump)
+    return PoseProgress(cfg.progress_axis, cfg.progress_unit, cfg.progress_max_jump,
+                        cfg.progress_reposition)

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 from btac_ros.control.contract import MODES
 from btac_ros.core.settings import check, is_finite_number, PAPER_TASK, param_table, setting
+from btac_ros.robots.camera_layout import default_area
 from btac_ros.robots.models import model, ROBOTS
 
 
@@ -31,6 +32,15 @@ class SimulatorConfig:
                                          'the last observation when idle')
     start_index: tuple = setting((), 'joint position indices of the start pose at the next '
                                      '~/reset (empty: drawn with the seed)', live=True)
+    camera: bool = setting(False, 'publish camera/image_raw and camera/camera_info of a fixed '
+                                  'camera over a marked floor area (rendered only while '
+                                  'subscribed)')
+    camera_area: tuple = setting(default_area(), 'the marked area x0, y0, x1, y1 (m): floor '
+                                                 'markers at its corners, the camera over it')
+    carry_back: bool = setting(True, 'camera: carry the robot back to the area centre when it '
+                                     'has left the area, between two control periods')
+    truth_csv: str = setting('', "camera: log the body's true position per observation "
+                                 "(stamp_ns,x,y); '' = none")
 
     def __post_init__(self):
         check(self.robot in ROBOTS, 'robot',
@@ -53,6 +63,14 @@ class SimulatorConfig:
               and self.seed >= 0, 'seed', f'must be an integer >= 0, got {self.seed!r}')
         object.__setattr__(self, 'start_index', check_start_index(self.start_index,
                                                                   model(self.robot)))
+        area = tuple(self.camera_area or ())
+        check(len(area) == 4 and all(map(is_finite_number, area)) and area[2] > area[0]
+              and area[3] > area[1], 'camera_area',
+              f'must be x0, y0, x1, y1 with x1 > x0 and y1 > y0, got {list(area)}')
+        object.__setattr__(self, 'camera_area', tuple(float(v) for v in area))
+        for name in ('camera', 'carry_back'):
+            check(isinstance(getattr(self, name), bool), name, 'must be true or false')
+        check(isinstance(self.truth_csv, str), 'truth_csv', 'must be a string')
         check(self.encoder_bits in (16, 32) and not isinstance(self.encoder_bits, bool),
               'encoder_bits', f'must be one of 16, 32, got {self.encoder_bits!r}')
 

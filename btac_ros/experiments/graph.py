@@ -28,9 +28,10 @@ from btac_ros.experiments import record
 from btac_ros.experiments.args import fail
 from btac_ros.control.processes import start, stop
 
-RUN_FILES = ('steps.csv', 'checkpoint.npz', 'summary.json', 'learning_curve.png')
+RUN_FILES = ('steps.csv', 'checkpoint.npz', 'summary.json', 'learning_curve.png', 'tracker.csv',
+             'tracker.png', 'truth.csv', 'tracker_estimates.csv')
 # --progress: the learner's progress_source (btac_ros.control.progress).
-PROGRESS = {'wheel': progress.WHEEL, 'odometry': progress.ODOMETRY}
+PROGRESS = {'wheel': progress.WHEEL, 'odometry': progress.ODOMETRY, 'camera': progress.POSE}
 
 
 def add_arguments(parser):
@@ -59,8 +60,10 @@ def add_arguments(parser):
                         help='2: simulator and learner on two hosts, network namespaces '
                              'joined by a veth pair (needs root; docs/two_hosts.md) (1)')
     parser.add_argument('--progress', choices=tuple(PROGRESS), default='wheel',
-                        help="the learner's reward: the measuring 'wheel' (sec. 5) or the "
-                             "simulator's 'odometry' (nav_msgs/Odometry on odom) (wheel)")
+                        help="the learner's reward: the measuring 'wheel' (sec. 5), the "
+                             "simulator's 'odometry' (nav_msgs/Odometry on odom), or the "
+                             "'camera': the simulator's camera and the marker tracker "
+                             '(writes tracker.csv) (wheel)')
     parser.add_argument('--bag', action='store_true',
                         help='record the run as a rosbag2 bag (MCAP) into <out>/bag')
 
@@ -82,7 +85,7 @@ def ros_env(out, domain_id=None):
 
 
 def node_commands(robot, steps, seed, out, realtime=False, algorithm='btac', extra=(),
-                  params_file=None):
+                  params_file=None, source='wheel'):
     """Return (simulator argv, learner argv) of one run.
 
     The learner gets the robot's joint names, limits and positions (any number of joints)
@@ -105,6 +108,8 @@ def node_commands(robot, steps, seed, out, realtime=False, algorithm='btac', ext
     # The simulator is the clock: it does not listen to its own /clock (use_sim_time off).
     sim = [sys.executable, '-m', 'btac_ros.ros.simulator_node', '--ros-args',
            *params(robot=robot, mode=mode, seed=sim_seed)]
+    if source == 'camera':
+        sim += params(camera='true', truth_csv=out / 'truth.csv')
     learner = [sys.executable, '-m', 'btac_ros.ros.learner_node', '--ros-args',
                *(['--params-file', str(params_file)] if params_file else []),
                *params(mode=mode, seed=learner_seed, algorithm=algorithm, max_steps=steps,
@@ -113,9 +118,19 @@ def node_commands(robot, steps, seed, out, realtime=False, algorithm='btac', ext
                        joint_low=list(servo.low), joint_high=list(servo.high),
                        positions=servo.positions, use_sim_time=sim_time,
                        checkpoint_path=out / 'checkpoint.npz', steps_csv=out / 'steps.csv',
-                       summary_path=out / 'summary.json'),
+                       summary_path=out / 'summary.json',
+                       progress_source=PROGRESS[source]),
                *extra]
     return sim, learner
+
+
+def tracker_command(robot, seed, out):
+    """Return the marker tracker's argv for the simulator's camera (marker height measured)."""
+    from btac_ros.robots.camera import marker_height
+    sim_seed, _ = seeds(seed)
+    return [sys.executable, '-m', 'btac_ros.ros.marker_tracker_node', '--ros-args',
+            '-p', f'marker_height:={marker_height(robot, sim_seed):.6f}',
+            '-p', f'csv_path:={pathlib.Path(out) / "tracker_estimates.csv"}']
 
 
 class StepCounter:
@@ -164,13 +179,14 @@ def plot_curve(path, step, distance_cm, title):
 
 def run_graph(robot, steps, seed, out, realtime=False, algorithm='btac', timeout=None,
               progress=True, domain_id=None, extra=(), params_file=None, net=None, bag=False,
-              on_step=None):
+              on_step=None, source='wheel'):
     """Run one graph; return (learner exit code, wall s). Children are always stopped.
 
     ``net``: a :class:`btac_ros.experiments.hosts.TwoHosts` (entered): the simulator runs
     on its robot host, the learner on its learner host. ``bag``: record the run into
     ``<out>/bag`` (the recorder runs beside the learner). ``on_step(n)`` is called with
     the steps done so far while the run goes on (e.g. to cut the link at a step).
+    ``source``: the learner's progress (``PROGRESS``); 'camera' adds the marker tracker.
     """
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -181,7 +197,7 @@ def run_graph(robot, steps, seed, out, realtime=False, algorithm='btac', timeout
     if net is not None:
         env = net.env(env)
     sim_argv, learner_argv = node_commands(robot, steps, seed, out, realtime, algorithm, extra,
-                                           params_file)
+                                           params_file, source)
     if timeout is None:
         timeout = 60.0 + steps * (0.6 if realtime else 0.05)
     bar = None
@@ -189,8 +205,11 @@ def run_graph(robot, steps, seed, out, realtime=False, algorithm='btac', timeout
         from tqdm import tqdm
         bar = tqdm(total=steps, unit='step', file=sys.stderr, desc=f'robot {robot}')
     t0 = time.monotonic()
-    recorder = sim = learner = None
+    recorder = sim = learner = tracker = None
     try:
+        if source == 'camera':
+            tracker = start(launch(tracker_command(robot, seed, out), 'learner'), env,
+                            out / 'tracker.log')
         if bag:
             recorder, status = record.start_recorder(out / 'bag', env, out / 'recorder.log',
                                                      launch)
@@ -228,12 +247,56 @@ def run_graph(robot, steps, seed, out, realtime=False, algorithm='btac', timeout
             bar.update(counter.poll() - bar.n)
     finally:
         # The recorder last, so that it has the graph's last messages.
-        for proc in (learner, sim, recorder):
+        for proc in (learner, sim, tracker, recorder):
             if proc is not None:
                 stop(proc)
         if bar is not None:
             bar.close()
     return learner.returncode, time.monotonic() - t0
+
+
+def tracker_table(out, control_period=0.2):
+    """Write ``tracker.csv`` (step, x, y, true_x, true_y) of a camera run; return the errors.
+
+    Joins the tracker's estimates and the simulator's true positions by stamp; step k is the
+    observation at k control periods. Returns the distances (m) between the two, per step.
+    """
+    out = pathlib.Path(out)
+    truth = {}
+    for stamp, x, y in np.loadtxt(out / 'truth.csv', delimiter=',', skiprows=1, ndmin=2):
+        truth.setdefault(int(stamp), (x, y))
+    rows = {}
+    for stamp, x, y in np.loadtxt(out / 'tracker_estimates.csv', delimiter=',', skiprows=1,
+                                  ndmin=2):
+        if int(stamp) in truth:
+            rows.setdefault(int(round(stamp / 1e9 / control_period)), (x, y, *truth[int(stamp)]))
+    table = np.array([(k, *v) for k, v in sorted(rows.items())]).reshape(-1, 5)
+    np.savetxt(out / 'tracker.csv', table, delimiter=',', header='step,x,y,true_x,true_y',
+               comments='', fmt=['%d', '%.6f', '%.6f', '%.6f', '%.6f'])
+    return np.hypot(table[:, 1] - table[:, 3], table[:, 2] - table[:, 4])
+
+
+def plot_track(path, table_path, title):
+    """Draw a camera run's tracked floor position beside the true one, and the error."""
+    from btac_ros.experiments.figures import pyplot
+    data = np.loadtxt(table_path, delimiter=',', skiprows=1, ndmin=2)
+    plt = pyplot()
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 5), sharex=True,
+                                   gridspec_kw={'height_ratios': (2, 1)})
+    ax1.plot(data[:, 0], data[:, 3], '-', lw=3, color='0.75', label='true x (simulator)')
+    ax1.plot(data[:, 0], data[:, 1], '.', ms=2, color='C0', label='tracked x (camera)')
+    ax1.set_ylabel('floor x (m)')
+    ax1.set_title(title)
+    ax1.legend(fontsize=8)
+    ax2.plot(data[:, 0], 1e3 * np.hypot(data[:, 1] - data[:, 3], data[:, 2] - data[:, 4]),
+             '.', ms=2, color='C3')
+    ax2.set_xlabel('step')
+    ax2.set_ylabel('error (mm)')
+    for ax in (ax1, ax2):
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
 
 
 def summarize(out, robot, algorithm, wall_s):
@@ -267,7 +330,7 @@ def run(args):
             code, wall = run_graph(args.robot, args.steps, args.seed, args.out, args.realtime,
                                    args.algorithm, args.timeout, not args.no_progress,
                                    params_file=args.params_file, net=net, bag=args.bag,
-                                   extra=('-p', f'progress_source:={PROGRESS[args.progress]}'))
+                                   source=args.progress)
     except (RuntimeError, TimeoutError) as exc:
         return fail('graph', str(exc))
     out = pathlib.Path(args.out)
@@ -277,6 +340,14 @@ def run(args):
     plot_curve(out / 'learning_curve.png', step, distance,
                f'robot {args.robot}, {args.algorithm}, seed {args.seed} (ROS 2 graph)')
     print(summarize(out, args.robot, args.algorithm, wall))
+    if args.progress == 'camera':
+        errors = tracker_table(out)
+        plot_track(out / 'tracker.png', out / 'tracker.csv',
+                   f'robot {args.robot}: the marker tracker and the true path')
+        if len(errors):
+            print(f'  tracking: {len(errors)} observations, error median '
+                  f'{np.median(errors) * 1e3:.1f} mm, p95 {np.percentile(errors, 95) * 1e3:.1f} '
+                  f'mm; {out / "tracker.csv"}, {out / "tracker.png"}')
     if args.bag:
         print(record.bag_line(out / 'bag', len(step)))
     return 0

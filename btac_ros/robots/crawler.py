@@ -133,6 +133,7 @@ class CrawlerSim:
         if self._cid < 0:
             raise RuntimeError('could not connect to a PyBullet physics server')
         self._body = None
+        self.world = 0
         try:
             self._build_world()
             self._check_model()
@@ -149,6 +150,7 @@ class CrawlerSim:
         cid = self._cid
         pb.resetSimulation(physicsClientId=cid)
         self._body = None
+        self.world += 1  # a camera rebuilds its markers when the world is rebuilt
         pb.setGravity(0, 0, -9.81, physicsClientId=cid)
         pb.setPhysicsEngineParameter(numSolverIterations=SOLVER_ITERATIONS,
                                      enableConeFriction=CONE_FRICTION, physicsClientId=cid)
@@ -308,6 +310,27 @@ class CrawlerSim:
         """Return (position float64[3] m, quaternion float64[4] xyzw) of the base link."""
         pos, orn = pb.getBasePositionAndOrientation(self._body, physicsClientId=self._cid)
         return np.array(pos), np.array(orn)
+
+    @property
+    def floor(self):
+        """Return the floor's body id."""
+        return self._floor
+
+    @property
+    def client(self):
+        """Return the PyBullet client id and the robot's body id (for a camera's markers)."""
+        return self._cid, self._body
+
+    def carry_to(self, x, y):
+        """Carry the robot to floor point (x, y), heading and joints kept, at rest.
+
+        As a person would lift it back into a camera's view: the wheel does not turn.
+        """
+        cid, body = self._cid, self._body
+        pos, orn = pb.getBasePositionAndOrientation(body, physicsClientId=cid)
+        pb.resetBasePositionAndOrientation(body, [x, y, pos[2]], orn, physicsClientId=cid)
+        pb.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0], physicsClientId=cid)
+        self._last_xy, self._last_heading = self._pose2d()
 
     def odometry(self):
         """Return the base's true (position m, quaternion xyzw, linear m/s, angular rad/s).

@@ -38,6 +38,7 @@ import pathlib
 import sys
 import tempfile
 import time
+import weakref
 
 import gymnasium as gym
 from gymnasium import spaces
@@ -62,7 +63,7 @@ class RosRobotEnv(gym.Env):
     def __init__(self, robot='a', *, joints=None, low=None, high=None, positions=8,
                  namespace='', mode='lockstep', action='discrete', obs='index',
                  launch_simulator=True, seed=0, max_episode_steps=3000, control_period=0.2,
-                 timeout=10.0, resend_timeout=0.25, log_dir=None):
+                 timeout=10.0, start_timeout=30.0, resend_timeout=0.25, log_dir=None):
         if mode not in MODES:
             raise ValueError(f'mode must be one of {MODES}, got {mode!r}')
         if obs not in ('index', 'angle') or action not in ('discrete', 'multi'):
@@ -93,9 +94,10 @@ class RosRobotEnv(gym.Env):
             spaces.MultiDiscrete([n] * k)
         self.max_episode_steps = int(max_episode_steps)
         self.control_period, self.timeout = float(control_period), float(timeout)
+        self.start_timeout = float(start_timeout)
         self.resend_timeout = float(resend_timeout)
         self.namespace = namespace.strip('/')
-        self._proc = None
+        self._proc = self._stopper = None
         self._closed = False
         self._index = np.zeros(k, dtype=np.int64)
         self._t = self._count = self._stamp = 0
@@ -154,6 +156,9 @@ class RosRobotEnv(gym.Env):
         env = dict(os.environ)
         env.setdefault('ROS_LOG_DIR', str(log_dir / 'ros_log'))
         self._proc = start_process(argv, env, self.log_path)
+        # Stopped with the env, or at the latest when this process exits (the simulator runs
+        # in a session of its own, so it would outlive a script that never calls close).
+        self._stopper = weakref.finalize(self, stop_process, self._proc)
 
     def _spin_until(self, cond, timeout):
         deadline = time.monotonic() + timeout
@@ -173,9 +178,9 @@ class RosRobotEnv(gym.Env):
         node = self.node
         topics = {t: node.resolve_topic_name(t.name) for t in (c.JOINT_STATES, c.COMMANDS)}
         seen = self._spin_until(lambda: self.pub_cmd.get_subscription_count()
-                                and self.sub_js.get_publisher_count(), self.timeout)
+                                and self.sub_js.get_publisher_count(), self.start_timeout)
         if not seen:
-            raise TimeoutError(f'no robot within {self.timeout:g} s: nothing publishes '
+            raise TimeoutError(f'no robot within {self.start_timeout:g} s: nothing publishes '
                                f'{topics[c.JOINT_STATES]} and subscribes '
                                f'{topics[c.COMMANDS]} in ROS_DOMAIN_ID '
                                f'{os.environ.get("ROS_DOMAIN_ID", "0")}')
@@ -361,7 +366,7 @@ class RosRobotEnv(gym.Env):
             return
         self._closed = True
         if self._proc is not None:
-            stop_process(self._proc)
+            self._stopper()
         self._executor.shutdown()
         self.node.destroy_node()
         self._context.try_shutdown()

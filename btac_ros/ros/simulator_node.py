@@ -75,6 +75,10 @@ class SimulatorNode:
                                                 self._on_command, RELIABLE_QOS)
         node.create_service(Trigger, c.RESET, self._srv_reset)
         self.start_index = cfg.start_index
+        self.camera = None
+        if cfg.camera:
+            from btac_ros.ros.sim_camera import SimCamera
+            self.camera = SimCamera(node, self.sim, cfg)
         node.add_on_set_parameters_callback(self._on_set_parameters)
         self.diagnostics = DiagnosticsPublisher(node, NAME, self.status)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -115,6 +119,9 @@ class SimulatorNode:
             self.pub_enc.publish(self._enc)
         if self.pub_odom.get_subscription_count():
             self._publish_odometry()
+        if self.camera is not None:
+            self.camera.publish(self._js.header.stamp, ns if ns is not None else
+                                self.node.get_clock().now().nanoseconds)
         if self.cfg.mode == 'lockstep':
             self._clock.clock.sec, self._clock.clock.nanosec = sec, nanosec
             self.pub_clock.publish(self._clock)
@@ -123,15 +130,13 @@ class SimulatorNode:
 
     def _publish_odometry(self):
         """Publish the body's true pose and twist, stamped as the joint state."""
-        (x, y, z), (qx, qy, qz, qw), v, w = self.sim.odometry()
-        msg = self._odom
+        msg, (p, q, v, w) = self._odom, map(list, self.sim.odometry())
         msg.header.stamp = self._js.header.stamp
         pose, twist = msg.pose.pose, msg.twist.twist
-        pose.position.x, pose.position.y, pose.position.z = float(x), float(y), float(z)
-        o = pose.orientation
-        o.x, o.y, o.z, o.w = float(qx), float(qy), float(qz), float(qw)
-        twist.linear.x, twist.linear.y, twist.linear.z = map(float, v)
-        twist.angular.x, twist.angular.y, twist.angular.z = map(float, w)
+        (pose.position.x, pose.position.y, pose.position.z) = p
+        (pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w) = q
+        (twist.linear.x, twist.linear.y, twist.linear.z) = v
+        (twist.angular.x, twist.angular.y, twist.angular.z) = w
         self.pub_odom.publish(msg)
 
     def _on_idle(self):
@@ -147,6 +152,8 @@ class SimulatorNode:
             # Catch up at most one second of physics if the machine stalled.
             self.sim.advance(min(n, int(self.cfg.physics_hz)))
             self._substeps_done = due
+            if self.camera is not None:
+                self.camera.after_step()
         self._publish()
 
     # -- commands ------------------------------------------------------------------------
@@ -167,6 +174,8 @@ class SimulatorNode:
             self._publish()
             return
         self.sim.step_period(angles)
+        if self.camera is not None:
+            self.camera.after_step()
         self.steps += 1
         if self.steps % CPU_EVERY == 1:  # a system call: read now and then
             cpu = time.process_time()
@@ -209,6 +218,8 @@ class SimulatorNode:
         values = {'robot': self.cfg.robot, 'joints': len(self.sim.joint_names),
                   'mode': self.cfg.mode, 'steps': self.steps,
                   'sim_time': f'{self.sim.sim_time:.3f}', **self.counters}
+        if self.camera is not None:
+            values['carried_back'] = self.camera.carried
         return Status(level, message, values)
 
     def close(self):
@@ -216,6 +227,8 @@ class SimulatorNode:
         if self.steps > CPU_EVERY:
             self.log.info(f'stepped {self.steps} commands; CPU over {self._cpu_steps} steps '
                           f'after the first: {self._cpu_last - self._cpu_first:.3f} s')
+        if self.camera is not None:
+            self.camera.close()
         self.sim.close()
 
 

@@ -1,0 +1,1 @@
+"""ROS-free vision: marker tracking on a floor seen by a fixed camera."""

@@ -55,7 +55,7 @@ learner:
     progress_source: wheel_encoder
     # odometry or pose topic ('' = 'odom' for odometry, 'pose' for pose)
     progress_topic: ''
-    # odometry/pose: progress along 'x' or 'y' of the frame, or 'heading' (the heading at the run's first pose)
+    # odometry/pose: progress along 'x' or 'y' of the frame, 'heading' (the heading at the run's first pose) or 'body' (the robot's heading in the step, as a wheel)
     progress_axis: x
     # odometry/pose: metres per reward unit (the wheel's pulse, so rewards keep its scale)
     progress_unit: 0.00047123889803846896

@@ -245,6 +245,7 @@ def reports():
     try:
         for mode in ('realtime', 'lockstep'):
             drivers[mode] = spawn(simulator_argv('sim_' + mode, mode))
+        drivers['odometry'] = spawn(simulator_argv('sim_odom', 'realtime'))
         for fault in FAULTS:
             drivers[fault] = spawn([sys.executable, str(FAKE), '--fault', fault, '--low',
                                     '-0.7', '--high', '0.7', '--namespace', namespace(fault)])
@@ -254,6 +255,8 @@ def reports():
             assert 'ready' in drivers[fault].stdout.readline(), f'fake {fault} did not start'
         for mode in ('realtime', 'lockstep'):
             checks[mode] = spawn(check_driver_argv('sim_' + mode, *params, *slow, '--move'))
+        checks['odometry'] = spawn(check_driver_argv('sim_odom', *params, *slow, '--move',
+                                                     '--progress-source', 'odometry'))
         for fault in FAULTS:
             extra = ('--move',) if fault == 'none' else ()
             checks[fault] = spawn(check_driver_argv(namespace(fault), LIMITS, *extra))
@@ -272,6 +275,15 @@ def test_simulator_in_real_time_passes_with_move(reports):
     status, rows, out = reports['realtime']
     assert status == 0, out
     assert len(rows) == 10 and all(result == 'PASS' for result, _ in rows.values()), out
+
+
+def test_the_simulators_odometry_is_checked_as_the_progress_topic(reports):
+    status, rows, out = reports['odometry']
+    assert status == 0, out
+    assert {'odom rate', 'odom publishers', 'odom stamped', 'odom moves'} <= set(rows), out
+    assert not any(name.startswith('wheel_encoder') for name in rows), out
+    assert all(result == 'PASS' for result, _ in rows.values()), out
+    assert "frame 'odom'" in rows['odom stamped'][1]
 
 
 def test_lockstep_simulator_fails_the_rates_and_says_why(reports):

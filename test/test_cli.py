@@ -28,7 +28,8 @@ def test_help_works_under_python_OO():
     runs += [['-m', 'btac_ros.cli', name, '--help']
              for name in ('puddle', 'robot', 'sweep', 'graph', 'check-driver', 'record', 'plot')]
     runs += [['-m', f'btac_ros.ros.{node}', '--help']
-             for node in ('learner_node', 'simulator_node', 'servo_driver_node', 'recorder_node')]
+             for node in ('learner_node', 'simulator_node', 'servo_driver_node', 'recorder_node',
+                          'marker_tracker_node')]
     for argv in runs:
         result = subprocess.run([sys.executable, '-OO', *argv], capture_output=True,
                                 text=True, timeout=60)

@@ -43,6 +43,16 @@ def test_the_heading_axis_is_the_first_poses_heading_kept_for_the_run():
     assert prog.update(pose(0.6, 0.99, 1.03, yaw=math.pi)) == pytest.approx(20.0)
 
 
+def test_the_body_axis_follows_the_robots_heading_as_a_wheel_would():
+    prog = pg.PoseProgress('body', unit=0.001, max_jump=0.1)
+    prog.update(pose(0.0, 0.0, 0.0, yaw=math.pi / 2))
+    assert prog.update(pose(0.2, 0.0, 0.01, yaw=math.pi / 2)) == pytest.approx(10.0)
+    # Turning from +y to -x while moving along the diagonal: the mean heading is that way.
+    assert prog.update(pose(0.4, -0.01, 0.02, yaw=math.pi)) == pytest.approx(
+        math.hypot(0.01, 0.01) * 1000)
+    assert prog.update(pose(0.6, 0.0, 0.02, yaw=math.pi)) == pytest.approx(-10.0)
+
+
 @pytest.mark.parametrize('second, problem', [
     (pose(0.2, 0.5, 0.0), pg.POSE_JUMP),                 # 0.5 m in one step: impossible
     (pose(0.2, 0.01, 0.0, frame='map'), pg.FRAME_CHANGE),

@@ -128,3 +128,21 @@ def test_the_learner_learns_from_the_simulators_odometry(tmp_path):
     unit_cm = math.pi * 3.0 / 200
     assert reward.sum() * unit_cm == pytest.approx(distance[-1], abs=1e-3)
     assert distance[-1] == pytest.approx(info['distance_m'] * 100, abs=1e-3)
+
+
+def test_btac_graph_learns_from_the_camera_and_writes_the_tracker_table(tmp_path, capsys):
+    code = btac(['graph', '--robot', 'a', '--steps', '300', '--progress', 'camera', '--out',
+                 str(tmp_path), '--no-progress'])
+    out = capsys.readouterr().out
+    assert code == 0, (tmp_path / 'learner.log').read_text()[-2000:]
+    table = np.loadtxt(tmp_path / 'tracker.csv', delimiter=',', skiprows=1, ndmin=2)
+    assert (tmp_path / 'tracker.csv').read_text().startswith('step,x,y,true_x,true_y\n')
+    assert len(table) >= 290 and (tmp_path / 'tracker.png').exists()
+    error = np.hypot(table[:, 1] - table[:, 3], table[:, 2] - table[:, 4])
+    assert np.median(error) < 0.005 and np.percentile(error, 95) < 0.015
+    assert 'tracking: ' in out and 'error median' in out
+    info = json.loads((tmp_path / 'summary.json').read_text())
+    assert info['steps'] == 300 and info['parameters_finite']
+    # No bad input but the carry-backs and the frames without the marker.
+    bad = {k: v for k, v in info['counters'].items() if v}
+    assert set(bad) <= {'repositions', 'missing_pose'}, bad

@@ -10,7 +10,7 @@ from dataclasses import asdict, dataclass
 import json
 import math
 
-from btac_ros.control import inputs
+from btac_ros.control import inputs, progress
 from btac_ros.control.encoder import wrap_difference
 
 # Arrival jitter allowed on top of max_pulse_rate when judging an encoder jump, s.
@@ -35,6 +35,8 @@ class DriverCheckConfig:
     limit_margin: float
     encoder_bits: int
     max_pulse_rate: float
+    progress_source: str = progress.WHEEL
+    progress_topic: str = ''
 
     @property
     def has_limits(self):
@@ -247,6 +249,70 @@ def encoder_check(stats, config):
                      '--encoder-bits?)')
     return Check(name, True, f'{stats.total:+d} pulses over the run, no jump above '
                              f'{config.max_pulse_rate:g} pulses/s')
+
+
+MIN_MOTION = 0.001  # m: a progress pose must move at least this much in the check
+
+
+class PoseStats:
+    """What a progress topic (odometry or a pose) delivered: arrival times, stamps, path."""
+
+    def __init__(self):
+        self.stamps = []       # arrival times (s)
+        self.unstamped = 0     # messages stamped 0
+        self.backwards = 0     # stamps earlier than the one before
+        self.frames = set()
+        self.non_finite = 0
+        self.low = self.high = None  # corners of the positions' bounding box
+        self._last = None
+
+    def add(self, t, stamp_ns, frame, x, y):
+        """Take one message received at ``t`` (s), stamped ``stamp_ns``, at (x, y) m."""
+        self.stamps.append(t)
+        self.frames.add(frame)
+        if stamp_ns == 0:
+            self.unstamped += 1
+        elif self._last is not None and stamp_ns < self._last:
+            self.backwards += 1
+        self._last = stamp_ns
+        if not (math.isfinite(x) and math.isfinite(y)):
+            self.non_finite += 1
+            return
+        point = (x, y)
+        self.low = point if self.low is None else tuple(map(min, self.low, point))
+        self.high = point if self.high is None else tuple(map(max, self.high, point))
+
+    @property
+    def motion(self):
+        """Return the diagonal of the positions' bounding box (m), 0 without positions."""
+        if self.low is None:
+            return 0.0
+        return math.hypot(self.high[0] - self.low[0], self.high[1] - self.low[1])
+
+
+def progress_checks(stats, config):
+    """Return the rows of the progress topic: its stamps and frame, and that it moves."""
+    topic = config.progress_topic
+    if not stats.stamps:
+        reason = f'skipped: no {topic}'
+        return [Check(f'{topic} stamped', None, reason), Check(f'{topic} moves', None, reason)]
+    n = len(stats.stamps)
+    if stats.unstamped or stats.backwards or len(stats.frames) != 1 or '' in stats.frames:
+        stamped = Check(f'{topic} stamped', False,
+                        f'{stats.unstamped} of {n} unstamped, {stats.backwards} going back, '
+                        f'frames {sorted(stats.frames)} (the learner needs one named frame)')
+    else:
+        stamped = Check(f'{topic} stamped', True,
+                        f'{n} messages, stamps in order, frame {next(iter(stats.frames))!r}')
+    if stats.non_finite:
+        moves = Check(f'{topic} moves', False, f'{stats.non_finite} of {n} positions are NaN/inf')
+    elif stats.motion < MIN_MOTION:
+        moves = Check(f'{topic} moves', False,
+                      f'moved {stats.motion * 1e3:.1f} mm in the check: push the robot while it '
+                      f'runs (or use --move), the pose must follow')
+    else:
+        moves = Check(f'{topic} moves', True, f'moved {stats.motion * 1e3:.1f} mm')
+    return [stamped, moves]
 
 
 def move_verdict(config, start, targets, reached, final, pulses):

@@ -110,7 +110,8 @@ class LearnerConfig:
     progress_topic: str = setting('', f"odometry or pose topic ('' = {ODOM.name!r} for "
                                       f'odometry, {POSE.name!r} for pose)')
     progress_axis: str = setting('x', "odometry/pose: progress along 'x' or 'y' of the frame, "
-                                      "or 'heading' (the heading at the run's first pose)")
+                                      "'heading' (the heading at the run's first pose) or "
+                                      "'body' (the robot's heading in the step, as a wheel)")
     progress_unit: float = setting(PULSE_M, 'odometry/pose: metres per reward unit (the '
                                             "wheel's pulse, so rewards keep its scale)")
     progress_max_jump: float = setting(0.1, 'odometry/pose: a larger move in one step (m) is '

@@ -7,9 +7,11 @@ reward is its progress in reward units, clipped:
 
 * ``wheel_encoder``: units = pulses since the last step (:class:`WheelProgress`);
 * ``odometry`` / ``pose``: units = d / ``progress_unit``, d the displacement (m) since the
-  last step along the axis: ``x`` or ``y`` of the pose's frame, or ``heading``, the robot's
-  heading at the run's first pose, kept for the run (:class:`PoseProgress`). The default
-  unit is the wheel's pulse (pi * 0.03 / 200 m), so rewards keep the scale of pulses.
+  last step along the axis: ``x`` or ``y`` of the pose's frame, ``heading``, the robot's
+  heading at the run's first pose, kept for the run, or ``body``, the robot's heading during
+  the step (the mean of the two poses' headings), which is what a measuring wheel dragged
+  behind the body counts (:class:`PoseProgress`). The default unit is the wheel's pulse
+  (pi * 0.03 / 200 m), so rewards keep the scale of pulses.
 
 ``update(reading)`` returns the units since the last reading, or None: no baseline yet, or
 a reading that must not become a reward (counted under ``problem``: a frame change, time
@@ -29,7 +31,7 @@ from btac_ros.core.reward import clip_reward
 # progress_source values: the wheel_encoder topic's pulses, odometry, a pose topic.
 WHEEL, ODOMETRY, POSE = WHEEL_ENCODER.name, 'odometry', POSE_TOPIC.name
 SOURCES = (WHEEL, ODOMETRY, POSE)
-AXES = ('x', 'y', 'heading')
+AXES = ('x', 'y', 'heading', 'body')
 
 # Problem codes (counter names on /diagnostics) of a pose that gives no reward.
 NON_FINITE_POSE = 'non_finite_pose'
@@ -95,7 +97,8 @@ class PoseProgress:
             raise ValueError(f'unit and max_jump must be > 0, got {unit!r}, {max_jump!r}')
         self.axis, self.metres_per_unit, self.max_jump = axis, float(unit), float(max_jump)
         self.reposition = float(reposition)
-        self.direction = {'x': (1.0, 0.0), 'y': (0.0, 1.0)}.get(axis)  # heading: first pose
+        # x, y: fixed; heading: the first pose's; body: each step's (see update).
+        self.direction = {'x': (1.0, 0.0), 'y': (0.0, 1.0), 'body': (1.0, 0.0)}.get(axis)
         self.previous = None
         self.problem = None
 
@@ -133,6 +136,13 @@ class PoseProgress:
         if self.problem is not None:
             return None
         dx, dy = pose.x - previous.x, pose.y - previous.y
+        if self.axis == 'body':
+            # Departure from sec. 5 for a robot without a wheel: the mean heading of the
+            # step stands in for the direction the wheel rolls.
+            hx = math.cos(previous.yaw) + math.cos(pose.yaw)
+            hy = math.sin(previous.yaw) + math.sin(pose.yaw)
+            norm = math.hypot(hx, hy) or 1.0
+            return (dx * hx + dy * hy) / norm / self.metres_per_unit
         return (dx * self.direction[0] + dy * self.direction[1]) / self.metres_per_unit
 
 

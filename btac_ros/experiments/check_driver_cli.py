@@ -13,7 +13,8 @@ import re
 import subprocess
 import sys
 
-from btac_ros.control.contract import ENCODER_BITS, MAX_JOINTS
+from btac_ros.control import progress
+from btac_ros.control.contract import ENCODER_BITS, MAX_JOINTS, ODOM, POSE
 from btac_ros.control.driver_checks import DriverCheckConfig
 from btac_ros.experiments.args import name_list, nonnegative_float, positive_float
 
@@ -88,6 +89,13 @@ def add_arguments(parser):
     parser.add_argument('--encoder-bits', type=int, choices=ENCODER_BITS, metavar='BITS',
                         help="width of the driver's pulse counter: 16, 32 or 64 (default: the "
                              "learner's encoder_bits, else 32)")
+    parser.add_argument('--progress-source', choices=progress.SOURCES,
+                        help="where the learner's reward comes from (default: the learner's "
+                             "progress_source, else wheel_encoder); odometry and pose are "
+                             'checked instead of wheel_encoder: rate, stamps, frame, motion')
+    parser.add_argument('--progress-topic', metavar='TOPIC',
+                        help="the odometry or pose topic (default: the learner's "
+                             "progress_topic, else odom or pose)")
     parser.add_argument('--max-pulse-rate', type=positive_float, metavar='PPS',
                         help='fastest physically possible encoder change in pulses/s '
                              "(default: the learner's max_pulses_per_step / control_period, "
@@ -209,7 +217,15 @@ def config_from_args(args):
     if args.move and args.move_size <= args.tolerance:
         raise ValueError(f'--move-size ({args.move_size}) must exceed --tolerance '
                          f'({args.tolerance}), or a motionless driver would pass')
+    source = args.progress_source or params.get('progress_source', progress.WHEEL)
+    if source not in progress.SOURCES:
+        raise ValueError(f'--params-file: progress_source must be one of '
+                         f'{", ".join(progress.SOURCES)}, got {source!r}')
+    topic = args.progress_topic or params.get('progress_topic') or ''
+    if source != progress.WHEEL and not topic:
+        topic = (ODOM if source == progress.ODOMETRY else POSE).name
     return DriverCheckConfig(
+        progress_source=source, progress_topic=topic if source != progress.WHEEL else '',
         joints=tuple(joints), low=tuple(low), high=tuple(high), duration=args.duration,
         discovery_timeout=args.discovery_timeout, min_rate=args.min_rate,
         namespace=args.namespace, move=args.move, move_size=args.move_size,

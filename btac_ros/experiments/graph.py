@@ -63,7 +63,8 @@ def add_arguments(parser):
                         help="the learner's reward: the measuring 'wheel' (sec. 5), the "
                              "simulator's 'odometry' (nav_msgs/Odometry on odom), or the "
                              "'camera': the simulator's camera and the marker tracker "
-                             '(writes tracker.csv) (wheel)')
+                             "(writes tracker.csv); a pose counts along the robot's heading "
+                             '(progress_axis body) (wheel)')
     parser.add_argument('--bag', action='store_true',
                         help='record the run as a rosbag2 bag (MCAP) into <out>/bag')
 
@@ -119,7 +120,9 @@ def node_commands(robot, steps, seed, out, realtime=False, algorithm='btac', ext
                        positions=servo.positions, use_sim_time=sim_time,
                        checkpoint_path=out / 'checkpoint.npz', steps_csv=out / 'steps.csv',
                        summary_path=out / 'summary.json',
-                       progress_source=PROGRESS[source]),
+                       progress_source=PROGRESS[source],
+                       # A pose's progress along the robot's heading, as the wheel counts.
+                       **({} if source == 'wheel' else {'progress_axis': 'body'})),
                *extra]
     return sim, learner
 

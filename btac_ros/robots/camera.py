@@ -78,14 +78,13 @@ class FloorCamera:
         for marker_id, (x, y) in self.floor_markers.items():
             self._plate(pb, cid, marker_id, FLOOR_MARKER_SIZE, [x, y, 0.0005])
         self._marker = self._plate(pb, cid, self.marker_id, self.marker_size, [0, 0, -1])
-        # The marker rides on the base, just above the robot's highest point at the start
-        # (so no link of the robot covers it).
-        pos, orn = pb.getBasePositionAndOrientation(robot, physicsClientId=cid)
-        top = max(pb.getAABB(robot, link, physicsClientId=cid)[1][2]
-                  for link in range(-1, pb.getNumJoints(robot, physicsClientId=cid))) - pos[2]
-        for shape in pb.getVisualShapeData(robot, physicsClientId=cid):
-            if shape[1] == -1 and shape[2] == pb.GEOM_BOX:  # the base's boxes, drawn
-                top = max(top, shape[5][2] + shape[3][2] / 2)
+        # The marker lies on the top of the base's drawn boxes: the lower it sits, the less
+        # the body's rocking moves it (a base without boxes: above its collision shapes).
+        pos, _ = pb.getBasePositionAndOrientation(robot, physicsClientId=cid)
+        tops = [shape[5][2] + shape[3][2] / 2
+                for shape in pb.getVisualShapeData(robot, physicsClientId=cid)
+                if shape[1] == -1 and shape[2] == pb.GEOM_BOX]
+        top = max(tops) if tops else pb.getAABB(robot, -1, physicsClientId=cid)[1][2] - pos[2]
         self._top = top + MARKER_LIFT
         self._world = self.sim.world
 

@@ -18,6 +18,7 @@ import sys
 import time
 
 from btac_ros.control import contract as c, driver_checks as dc
+from btac_ros.control.lockstep import stamp_ns
 from btac_ros.ros.qos_checks import endpoint_check, learner_command_qos, learner_sensor_qos
 
 JOINT_STATES, WHEEL_ENCODER, COMMANDS = (c.JOINT_STATES.name, c.WHEEL_ENCODER.name,
@@ -50,13 +51,29 @@ class Probe:
         self.node.create_subscription(
             Int32, WHEEL_ENCODER, lambda m: self.encoder_stats.add(time.monotonic(), m.data),
             learner_sensor_qos())
+        self.pose_stats = dc.PoseStats()
+        self.progress = config.progress_topic or None  # odometry or a pose, not the wheel
+        if self.progress:
+            from geometry_msgs.msg import PoseStamped
+            from nav_msgs.msg import Odometry
+            odometry = config.progress_source == 'odometry'
+            self.progress_type = (c.ODOM if odometry else c.POSE).type
+            self.node.create_subscription(
+                Odometry if odometry else PoseStamped, self.progress,
+                lambda m: self._on_pose(m.header, m.pose.pose if odometry else m.pose),
+                learner_sensor_qos())
         self.command_type = Float64MultiArray
         self.command_pub = self.node.create_publisher(Float64MultiArray, COMMANDS,
                                                       learner_command_qos())
         self.topics = {t: self.node.resolve_topic_name(t)
-                       for t in (JOINT_STATES, WHEEL_ENCODER, COMMANDS)}
+                       for t in (JOINT_STATES, WHEEL_ENCODER, COMMANDS,
+                                 *([self.progress] if self.progress else []))}
         self.own_gids = {bytes(e.endpoint_gid) for e in self._subscriptions(JOINT_STATES)
                          + self._subscriptions(WHEEL_ENCODER) + self._publishers(COMMANDS)}
+
+    def _on_pose(self, header, pose):
+        self.pose_stats.add(time.monotonic(), stamp_ns(header.stamp.sec, header.stamp.nanosec),
+                            header.frame_id, pose.position.x, pose.position.y)
 
     def _publishers(self, topic):
         return self.node.get_publishers_info_by_topic(self.topics[topic])
@@ -71,7 +88,7 @@ class Probe:
     def discovered(self):
         """Return True when the driver's three endpoints are in the graph."""
         return bool(self.others(self._publishers(JOINT_STATES))
-                    and self.others(self._publishers(WHEEL_ENCODER))
+                    and self.others(self._publishers(self.progress or WHEEL_ENCODER))
                     and self.others(self._subscriptions(COMMANDS)))
 
     def spin_for(self, seconds, until=None):
@@ -98,17 +115,27 @@ class Probe:
         checks.append(endpoint_check(
             'joint_states publishers', self.others(self._publishers(JOINT_STATES)),
             c.JOINT_STATES.type, False, learner_sensor_qos(), 'publisher'))
-        checks.append(dc.rate_check('wheel_encoder rate', self.encoder_stats.stamps, start,
-                                    end, config.min_rate, lockstep))
-        checks.append(dc.encoder_check(self.encoder_stats, config))
-        checks.append(endpoint_check(
-            'wheel_encoder publishers', self.others(self._publishers(WHEEL_ENCODER)),
-            c.WHEEL_ENCODER.type, False, learner_sensor_qos(), 'publisher', single=True))
+        if self.progress:
+            checks.append(dc.rate_check(f'{self.progress} rate', self.pose_stats.stamps,
+                                        start, end, config.min_rate, lockstep))
+            checks.append(endpoint_check(
+                f'{self.progress} publishers', self.others(self._publishers(self.progress)),
+                self.progress_type, False, learner_sensor_qos(), 'publisher', single=True))
+        else:
+            checks.append(dc.rate_check('wheel_encoder rate', self.encoder_stats.stamps, start,
+                                        end, config.min_rate, lockstep))
+            checks.append(dc.encoder_check(self.encoder_stats, config))
+            checks.append(endpoint_check(
+                'wheel_encoder publishers', self.others(self._publishers(WHEEL_ENCODER)),
+                c.WHEEL_ENCODER.type, False, learner_sensor_qos(), 'publisher', single=True))
         checks.append(endpoint_check(
             'commands subscribers', self.others(self._subscriptions(COMMANDS)),
             c.COMMANDS.type, True, learner_command_qos(), 'subscriber',
             f' (the driver must subscribe to {COMMANDS})'))
         checks.append(self.move_check(checks))
+        if self.progress:
+            # After the move: a pose that follows the robot has moved by now.
+            checks += dc.progress_checks(self.pose_stats, config)
         return checks
 
     def move_check(self, checks):

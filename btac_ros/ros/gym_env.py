@@ -103,6 +103,8 @@ class RosRobotEnv(gym.Env):
         self._t = self._count = self._stamp = 0
         self._latest = None  # realtime: (stamp, angles, wall s) of the newest joint state
         self._encoder = None  # the newest wheel_encoder count
+        self._resent = [0]  # lockstep re-sends of the last step's command
+        self._next = 0.0  # realtime: monotonic time of the next period boundary
         self.log_path = None
         self._ros_init()
         if launch_simulator:

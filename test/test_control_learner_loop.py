@@ -219,3 +219,11 @@ def test_lockstep_answers_an_observation_whose_pose_never_comes():
     loop.watch(0.45, False)
     assert sent[-1][1] == make_tag(2 * NS) and loop.counters['missing_pose'] == 1
     assert len(learned) == 1                                # no reward: a fresh transition
+
+
+def test_lockstep_waits_for_the_first_pose_however_long_it_takes():
+    loop, sent, _, _ = make(progress_source='pose', resend_timeout=0.2)
+    loop.ready = True
+    loop.joint_state(0.0, 0, JOINTS, [0.0, 0.0])       # the pose stream not matched yet
+    loop.watch(5.0, False)
+    assert sent == [] and loop.counters['missing_pose'] == 0

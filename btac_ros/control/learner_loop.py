@@ -345,9 +345,11 @@ class LearnerLoop:
         """Run the wall-clock watch (every few tens of ms): watchdog, retries, re-sends."""
         state = self.watch_state(now)
         if (self.pose_source and self.waiting_since is not None and self.ready
+                and self.watchdog.last[self.progress_name] is not None
                 and now - self.waiting_since > self.cfg.resend_timeout / 2):
             # Lockstep: the observation's pose never came (a frame without the marker):
-            # answer the observation without it, a fresh transition.
+            # answer the observation without it, a fresh transition. Not before the first
+            # pose: until the pose stream has matched, the simulator re-publishes.
             obs = self.pairer.pop_unpaired()
             self.waiting_since = None
             if obs is not None:

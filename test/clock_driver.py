@@ -170,6 +170,7 @@ def main():
     executor.add_node(node)
     driver = Driver(node, args)
     signal.signal(signal.SIGTERM, _stop)
+    signal.signal(signal.SIGINT, _stop)  # also when started with SIGINT ignored
     try:
         while not driver.pub_js.get_subscription_count():
             executor.spin_once(timeout_sec=0.05)

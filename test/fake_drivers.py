@@ -78,6 +78,7 @@ def main():
     node.create_timer(1.0 / args.rate, tick)
     print('ready', flush=True)
     signal.signal(signal.SIGTERM, _stop)
+    signal.signal(signal.SIGINT, _stop)  # also when started with SIGINT ignored
     try:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):

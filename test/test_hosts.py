@@ -93,8 +93,11 @@ def test_teardown_after_an_exception():
 
 
 HARNESS = """
+import signal
 import time
 from btac_ros.experiments import hosts
+# KeyboardInterrupt on SIGINT even when the parent ignores it (a background job does).
+signal.signal(signal.SIGINT, signal.default_int_handler)
 with hosts.TwoHosts() as net:
     print(' '.join(net.ns.values()), flush=True)
     time.sleep(60)

@@ -143,6 +143,8 @@ def test_btac_graph_learns_from_the_camera_and_writes_the_tracker_table(tmp_path
     assert 'tracking: ' in out and 'error median' in out
     info = json.loads((tmp_path / 'summary.json').read_text())
     assert info['steps'] == 300 and info['parameters_finite']
-    # No bad input but the carry-backs and the frames without the marker.
-    bad = {k: v for k, v in info['counters'].items() if v}
-    assert set(bad) <= {'repositions', 'missing_pose'}, bad
+    # No bad input: only carry-backs, frames without the marker, and the lockstep's own
+    # re-publications and re-sends (while the first pose is on its way).
+    seen = {k for k, v in info['counters'].items() if v}
+    assert seen <= {'repositions', 'missing_pose', 'duplicate_joint_states',
+                    'resent_commands'}, info['counters']

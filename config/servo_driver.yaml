@@ -45,8 +45,8 @@ servo_driver:
     retries: 2
     # mock: CSV file register,value of every byte written; '' = none
     mock_log: ''
-    # 'gpio' (quadrature on encoder_pins), 'serial' (a counter on serial_port, one integer per line) or 'none'
-    encoder: gpio
+    # 'gpio' (quadrature on encoder_pins), 'serial' (a counter on serial_port, one integer per line), 'none', or 'auto': gpio beside a PCA9685 (a Raspberry Pi, sec. 5), none on a serial bus (a PC: no GPIO; set serial for a wheel)
+    encoder: auto
     # gpio: BCM numbers of the A and B pins
     encoder_pins: [17, 27]
     # serial: port of the counting microcontroller (mock: a loop:// port instead)

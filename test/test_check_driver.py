@@ -127,7 +127,7 @@ def test_format_table_reports_failures():
 def test_params_file_gives_joints_limits_and_encoder(tmp_path):
     path = tmp_path / 'learner.yaml'
     path.write_text('learner:\n  ros__parameters:\n    joints: [hip, knee]\n'
-                    '    joint_low: [-0.5, -0.4]\n    joint_high: 0.6\n'
+                    '    joint_low: [-0.5, -0.4]\n    joint_high: [0.6, 0.6]\n'
                     '    encoder_bits: 16\n    max_pulses_per_step: 100\n'
                     '    control_period: 0.25\n    angle_tolerance: 0.1\n')
     config = cd.config_from_args(parse('--params-file', str(path)))
@@ -139,6 +139,16 @@ def test_params_file_gives_joints_limits_and_encoder(tmp_path):
                                        '--joints', 'a,b', '--limits=-1:1'))
     assert config.encoder_bits == 32 and config.joints == ('a', 'b')   # options win
     assert config.low == (-1.0, -1.0)
+
+
+def test_params_file_defaults_are_the_learners(tmp_path):
+    from btac_ros.control.learner_config import LearnerConfig
+    path = tmp_path / 'learner.yaml'
+    path.write_text('learner:\n  ros__parameters:\n    joints: [hip, knee]\n')
+    config, learner = cd.config_from_args(parse('--params-file', str(path))), LearnerConfig()
+    assert config.limit_margin == learner.angle_tolerance == 0.2
+    assert (config.low, config.high) == (learner.joint_low, learner.joint_high)
+    assert config.max_pulse_rate == learner.max_pulses_per_step / learner.control_period
 
 
 def test_shipped_learner_config_is_readable():
@@ -179,6 +189,7 @@ def test_bad_options_are_one_line_and_exit_2(argv, field, capsys):
     ('joint_low: [0, 0, 0]\n    joint_high: 1.0', 'joint_low'),
     ('max_pulses_per_step: 100\n    control_period: 0', 'control_period'),
     ('joints: joint1', 'joints'),
+    ('angle_tolerence: 0.1', "did you mean 'angle_tolerance'"),
 ])
 def test_bad_params_file_names_the_field(tmp_path, capsys, body, field):
     path = tmp_path / 'learner.yaml'

@@ -16,6 +16,8 @@ import sys
 
 import yaml
 
+from ros_helpers import fresh_domain
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SOURCES = ('package.xml', 'setup.py', 'setup.cfg', 'resource', 'btac_ros', 'config')
 EXECUTABLES = ('learner', 'simulator')
@@ -86,7 +88,8 @@ def test_colcon_build_installs_a_package_ros2_run_can_start(tmp_path):
     assert pathlib.Path(found['share']) == share
     # The sourced workspace shadows the editable install of the source tree.
     assert pathlib.Path(found['module']).is_relative_to(prefix), found['module']
-    sourced = found['env']
+    # A domain of its own: the installed config files name the nodes in the root namespace.
+    sourced = dict(found['env'], ROS_DOMAIN_ID=str(fresh_domain()))
     exe = {name: str(pathlib.Path(found['prefix']) / 'lib' / 'btac_ros' / name)
            for name in EXECUTABLES}
 
@@ -102,14 +105,14 @@ def test_colcon_build_installs_a_package_ros2_run_can_start(tmp_path):
     # A few lockstep steps with the installed executables and the installed config files.
     summary = tmp_path / 'summary.json'
     simulator = subprocess.Popen(
-        [exe['simulator'], '--ros-args', '--params-file', str(share / 'config' / 'simulator.yaml'),
-         '-r', '__ns:=/colcon_test'],
+        [exe['simulator'], '--ros-args', '--params-file',
+         str(share / 'config' / 'simulator.yaml')],
         env=sourced, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
         start_new_session=True)
     try:
         learner = subprocess.run(
             [exe['learner'], '--ros-args', '--params-file', str(share / 'config' / 'learner.yaml'),
-             '-r', '__ns:=/colcon_test', '-p', 'max_steps:=5', '-p', f'summary_path:={summary}'],
+             '-p', 'max_steps:=5', '-p', f'summary_path:={summary}'],
             env=sourced, capture_output=True, text=True, timeout=60)
     finally:
         os.killpg(simulator.pid, signal.SIGTERM)

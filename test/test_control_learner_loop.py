@@ -227,3 +227,46 @@ def test_lockstep_waits_for_the_first_pose_however_long_it_takes():
     loop.joint_state(0.0, 0, JOINTS, [0.0, 0.0])       # the pose stream not matched yet
     loop.watch(5.0, False)
     assert sent == [] and loop.counters['missing_pose'] == 0
+
+
+def driver_state(loop, t, stamp_s):
+    """Send a driver's joint state: no lockstep count, stamped with its own clock."""
+    loop.joint_state(t, int(stamp_s * NS), JOINTS, [0.0, 0.0])
+
+
+def test_lockstep_stops_on_a_driver_and_sends_no_more(tmp_path):
+    loop, sent, _, _ = make(checkpoint_path=str(tmp_path / 'c.npz'))
+    loop.ready = True
+    for k in range(10):
+        driver_state(loop, k * 0.02, k * 0.02)
+        loop.encoder(k * 0.02, 0, False)
+    assert loop.failure is not None and 'a driver needs mode: realtime' in loop.failure
+    assert loop.done and len(sent) <= 2
+    n = len(sent)
+    loop.watch(10.0, False)          # no re-send after the stop
+    loop.close()
+    assert len(sent) == n and not (tmp_path / 'c.npz').exists()
+    assert loop.exit_line().endswith('not written')
+
+
+def test_waiting_names_what_is_missing_until_the_first_step():
+    loop, _, _, _ = make()
+    assert loop.waiting(0) == ['forward_position_controller/commands to have 1 '
+                               'subscription(s) (has 0)', 'a message on joint_states',
+                               'a message on wheel_encoder']
+    loop.ready = True
+    observe(loop, 0.0, 0.0, 0)       # the count is in the joint state: both streams there
+    assert loop.waiting(1) == []
+
+
+def test_exit_line_says_steps_distance_checkpoint_and_counters(tmp_path):
+    loop, _, _, _ = make(checkpoint_path=str(tmp_path / 'c.npz'))
+    loop.ready = True
+    for k in range(4):
+        observe(loop, k * 0.2, k * 0.2, 5 * k)
+    observe(loop, 1.0, 0.6, 15)      # a duplicate
+    loop.close()
+    line = loop.exit_line()
+    assert line.startswith(f'stopped after 3 steps, {loop.ctl.distance_m:.3f} m; checkpoint ')
+    assert f'{tmp_path / "c.npz"} (step 3)' in line
+    assert "counters {'duplicate_joint_states': 1}" in line

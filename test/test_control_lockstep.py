@@ -115,3 +115,20 @@ def test_split_wheel_count_takes_the_count_out_of_the_joint_state():
     for bad in (1.5, float('nan'), float('inf')):
         with pytest.raises(ValueError, match=WHEEL_JOINT):
             split_wheel_count([WHEEL_JOINT], [bad])
+
+
+def test_peer_check_refuses_a_free_running_driver_and_never_the_simulator():
+    from btac_ros.control.lockstep import PeerCheck
+    period = 200_000_000
+    driver = PeerCheck(period)
+    results = [driver.observation(k * 20_000_000, False) for k in range(3)]
+    assert results[:2] == [None, None] and 'a driver needs mode: realtime' in results[2]
+    assert 'every 0.020 s' in results[2]
+    simulator = PeerCheck(period)
+    assert all(simulator.observation(k * 20_000_000, k == 0) is None for k in range(50))
+    # A lockstep peer without the count (one period per step), restarts and duplicates.
+    peer = PeerCheck(period)
+    stamps = [0, period, 2 * period, 0, period, period + 1, 3 * period]
+    assert [peer.observation(s, False) for s in stamps[:5]] == [None] * 5
+    assert peer.observation(stamps[5], False) is None  # one close gap is not two
+    assert peer.observation(stamps[6], False) is None

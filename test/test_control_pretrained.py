@@ -105,3 +105,17 @@ def test_a_checkpoint_for_another_robot_is_one_line_exit_2(tmp_path):
     assert len(lines) == 1, out.stderr
     assert 'made for another learner set-up' in lines[0]
     assert 'joint_low [-0.5, -0.5] there, [-0.2, -0.5] here' in lines[0]
+
+
+def test_a_policy_that_never_moves_is_no_better_than_chance(tmp_path):
+    path = tmp_path / 'pre.npz'
+    write_pretrained(path)
+    cfg = LearnerConfig(checkpoint_path=str(path), transfer_check_steps=5)
+    log = Log()
+    loop = LearnerLoop(cfg, send=lambda *a: None, learned=lambda *a: None, log=log)
+    walk(loop, [0] * 8)   # 0.000 m: the wheel never turned
+    assert loop.ctl.transfer.verdict == pretrained.NO_PROGRESS and loop.ctl.actor_resets == 1
+    assert not any('better than chance' in m and 'no better' not in m for _, m in log.lines)
+    (warning,) = [m for level, m in log.lines if level == 'warning']
+    assert 'no progress (0.000 m)' in warning and 'wheel_encoder reach the learner' in warning
+    assert loop.status().level == 'WARN' and 'made no progress' in loop.status().message

@@ -149,6 +149,20 @@ def test_mock_serial_is_a_loop_port_and_a_missing_port_a_startup_error():
         open_encoder(ServoDriverConfig(encoder='serial', serial_port='/dev/does-not-exist'))
 
 
+def test_gpio_without_gpio_is_a_startup_error():
+    # Off a Raspberry Pi (this machine): no pin factory loads.
+    cfg = ServoDriverConfig(hardware='pca9685', encoder='gpio')
+    with pytest.raises(StartupError, match='^encoder_pins: cannot open GPIO 17 and 27'):
+        open_encoder(cfg).close()
+
+
+@pytest.mark.parametrize('hardware, encoder', [('pca9685', 'gpio'), ('mock', 'gpio'),
+                                               ('feetech', 'none'), ('dynamixel', 'none')])
+def test_auto_encoder_is_gpio_beside_a_board_and_none_on_a_bus(hardware, encoder):
+    assert ServoDriverConfig(hardware=hardware).encoder == encoder
+    assert ServoDriverConfig(hardware=hardware, encoder='serial').encoder == 'serial'
+
+
 def test_no_encoder_counts_nothing():
     encoder = open_encoder(ServoDriverConfig(encoder='none'))
     encoder.poll()

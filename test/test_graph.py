@@ -86,11 +86,36 @@ def test_bus_refuses_bag_and_other_progress(capsys):
         assert err.startswith('btac graph: error: --bus:') and err.count('\n') == 1
 
 
+def test_graph_honours_a_set_ros_domain_id(tmp_path, capsys, monkeypatch):
+    domain = fresh_domain()
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(domain))
+    assert graph.graph_domain() == domain and graph.graph_domain(0) == 0
+    assert btac(['graph', '--steps', '20', '--no-progress', '--out', str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert f'ROS domain {domain}' in out.splitlines()[0]
+    monkeypatch.delenv('ROS_DOMAIN_ID')
+    assert all(1 <= graph.graph_domain() <= 90 for _ in range(20))
+    other = fresh_domain()
+    assert btac(['graph', '--steps', '20', '--no-progress', '--out', str(tmp_path),
+                 '--domain', str(other)]) == 0
+    assert f'ROS domain {other}' in capsys.readouterr().out.splitlines()[0]
+
+
+def test_graph_checks_its_params_file_before_starting_anything(tmp_path, capsys):
+    path = tmp_path / 'typo.yaml'
+    path.write_text('learner:\n  ros__parameters:\n    joint_lo: [-0.3, -0.3]\n')
+    assert btac(['graph', '--params-file', str(path), '--out', str(tmp_path / 'run')]) == 2
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1 and "did you mean 'joint_low'?" in err
+    assert not (tmp_path / 'run').exists()
+
+
 def test_cli_rejects_bad_options(capsys):
     for argv, words in ((['--steps', '0'], 'argument --steps: must be >= 1, got 0'),
                         (['--robot', 'z'], "argument --robot: invalid choice: 'z'"),
                         (['--algorithm', 'q'], "argument --algorithm: invalid choice: 'q'"),
-                        (['--seed', 'x'], "argument --seed: expected a number, got 'x'")):
+                        (['--seed', 'x'], "argument --seed: expected a number, got 'x'"),
+                        (['--domain', '233'], 'argument --domain: must be a ROS_DOMAIN_ID')):
         with pytest.raises(SystemExit) as exit_info:
             btac(['graph', *argv])
         assert exit_info.value.code == 2

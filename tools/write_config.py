@@ -3,7 +3,8 @@
 ``learner.yaml``, ``simulator.yaml`` and ``servo_driver.yaml`` hold every parameter of their
 node; ``robot_<name>.yaml`` holds the learner parameters that match one simulated robot
 (``btac_ros/robots/models.py``), to load with ``--params-file`` on top of the defaults. Run
-``python tools/write_config.py`` after changing a config dataclass or a robot;
+``real_robot.yaml`` sets what a real robot through its driver needs (``mode: realtime``).
+Run ``python tools/write_config.py`` after changing a config dataclass or a robot;
 test/test_config_files.py fails while a file is out of date.
 """
 import pathlib
@@ -61,6 +62,14 @@ def texts():
             'learner', robot_params(robot),
             f'Learner parameters for simulated Robot {robot.upper()} ({m.title}): '
             f'`--params-file config/robot_{robot}.yaml`.')
+    docs = {p.name: p.description for p in LEARNER_PARAMS}
+    out[ROOT / 'config' / 'real_robot.yaml'] = param_yaml(
+        'learner', (Param('mode', 'realtime', docs['mode']),),
+        'Learner parameters for a real robot through its driver (servo_driver, ros2_control):\n'
+        'one step per control_period of the wall clock. Lockstep is for the btac_ros\n'
+        "simulator only. Load it after the robot's own file:\n"
+        '  learner --ros-args --params-file config/robot_a.yaml '
+        '--params-file config/real_robot.yaml')
     return out
 
 

@@ -75,6 +75,10 @@ RESET = '~/reset'                       # Trigger: simulated time and encoder ba
 
 LEARNER_NODE = 'learner'
 SIMULATOR_NODE = 'simulator'
+SERVO_DRIVER_NODE = 'servo_driver'
+RECORDER_NODE = 'recorder'
+NODES = (LEARNER_NODE, SIMULATOR_NODE, SERVO_DRIVER_NODE, TRACKER_NODE, RECORDER_NODE)
+"""The package's nodes: the sections a parameters file may hold (control.params_file)."""
 
 # Clocks and sizes.
 MODES = ('lockstep', 'realtime')

@@ -115,7 +115,7 @@ class LearningController:
             action = self.agent.step_trusted(float(reward), idx, val)
             self.step_count += 1
             self.distance_units += units
-            if self.transfer is not None and self.transfer.add(units) == pretrained.BAD \
+            if self.transfer is not None and self.transfer.add(units) in pretrained.FAILED \
                     and self.cfg.on_bad_transfer == 'reset':
                 pretrained.reset_actor(self.agent)
                 self.actor_resets += 1

@@ -16,7 +16,7 @@ HARDWARE = ('pca9685', 'mock') + tuple(BUSES)
 DEFAULT_BAUD = {'feetech': 1000000, 'dynamixel': 57600}
 DEFAULT_MODEL = {'feetech': 'sts3215', 'dynamixel': 'xl430-w250'}
 MAX_ID = {'feetech': 253, 'dynamixel': 252}
-ENCODERS = ('gpio', 'serial', 'none')
+ENCODERS = ('auto', 'gpio', 'serial', 'none')
 ON_TIMEOUT = ('hold', 'relax')
 MAX_SERVOS = pca9685.CHANNELS   # one board
 
@@ -72,8 +72,10 @@ class ServoDriverConfig:
                               'this many times')
     mock_log: str = setting('', "mock: CSV file register,value of every byte written; '' = "
                                 'none')
-    encoder: str = setting('gpio', "'gpio' (quadrature on encoder_pins), 'serial' (a counter "
-                                   "on serial_port, one integer per line) or 'none'")
+    encoder: str = setting('auto', "'gpio' (quadrature on encoder_pins), 'serial' (a counter "
+                                   "on serial_port, one integer per line), 'none', or 'auto': "
+                                   "gpio beside a PCA9685 (a Raspberry Pi, sec. 5), none on a "
+                                   'serial bus (a PC: no GPIO; set serial for a wheel)')
     encoder_pins: tuple = setting((17, 27), 'gpio: BCM numbers of the A and B pins')
     serial_port: str = setting('/dev/ttyACM0', 'serial: port of the counting microcontroller '
                                                '(mock: a loop:// port instead)')
@@ -194,6 +196,8 @@ class ServoDriverConfig:
             value = getattr(self, name)
             check(value in choices, name,
                   f'must be one of {", ".join(map(repr, choices))}, got {value!r}')
+        if self.encoder == 'auto':
+            object.__setattr__(self, 'encoder', 'none' if self.bus else 'gpio')
         for name in ('mock_log', 'serial_port'):
             check(isinstance(getattr(self, name), str), name, 'must be a string')
         pins = self.encoder_pins

@@ -26,13 +26,14 @@ import pathlib
 import time
 
 from btac_ros.control import inputs, pretrained, progress
-from btac_ros.control.contract import JOINT_STATES, WHEEL_ENCODER
+from btac_ros.control.contract import COMMANDS, JOINT_STATES, WHEEL_ENCODER
 from btac_ros.control.checkpoint import load_checkpoint, remove_stale_temporaries, \
     save_checkpoint
 from btac_ros.control.clocking import NS, PeriodClock, SampleHold, SimClock
 from btac_ros.control.controller import LearningController
 from btac_ros.control.learner_config import LIVE_PARAMS
-from btac_ros.control.lockstep import make_tag, ObservationPairer, split_wheel_count
+from btac_ros.control.lockstep import make_tag, ObservationPairer, PeerCheck, \
+    split_wheel_count
 from btac_ros.control.run_stats import percentiles_ms, RunStats
 from btac_ros.control.status import Counters, Status, Throttle
 from btac_ros.control.step_log import StepLog
@@ -69,6 +70,8 @@ class LearnerLoop:
         self.throttle = Throttle(THROTTLE)
         self.watchdog = Watchdog(cfg.stale_timeout, (JS, self.progress_name))
         self.pairer = ObservationPairer()
+        self.peer_check = PeerCheck(round(cfg.control_period * NS))
+        self.failure = None  # why the loop stopped on its own (a wrong peer), or None
         self.period = PeriodClock(cfg.control_period)
         self.hold = SampleHold()
         self.sim_clock = SimClock()  # sim time from /clock and sensor stamps
@@ -188,8 +191,6 @@ class LearnerLoop:
             # The joint state carries the encoder count: both streams are fresh.
             self.watchdog.feed(ENC, t0)
             self.counts_in_joint_states = True
-        elif self.pose_source:
-            count = None  # the reading is the pose of the same stamp
         if self.realtime:
             kind = self.hold.joint_state(stamp, angles)
             if kind == SampleHold.DUPLICATE:
@@ -197,11 +198,25 @@ class LearnerLoop:
             elif kind == SampleHold.BACKWARDS:
                 self._time_backwards()
             return
+        counted = count is not None
+        if self.pose_source:
+            count = None  # the reading is the pose of the same stamp
         if self.pairer.on_joint_state(stamp, angles, count) == ObservationPairer.DUPLICATE:
             self.counters.add('duplicate_joint_states')
             return
+        failure = self.peer_check.observation(stamp, counted)
+        if failure is not None:
+            self.stop(failure)
+            return
         self.waiting_since = t0
         self.lockstep_step(t0)
+
+    def stop(self, reason):
+        """Stop on our own: nothing more is sent, the node exits with ``reason`` (one line)."""
+        self.failure = reason
+        self.done = True
+        self.ready = False
+        self.command_sent_at = None  # no re-send either
 
     def encoder(self, t0, count, sim_time):
         """Take an encoder reading at wall time ``t0``; ``sim_time``: the learner is on /clock."""
@@ -327,8 +342,13 @@ class LearnerLoop:
             return
         what = 'actor restarted from zero' if self.cfg.on_bad_transfer == 'reset' \
             else 'kept (on_bad_transfer: warn)'
-        self.log.warning(f'pretrained policy worse than chance on this robot: {distance:.3f} m '
-                         f'over the first {check.steps} steps; {what}')
+        if check.verdict == pretrained.NO_PROGRESS:
+            self.log.warning(f'pretrained policy: no progress ({distance:.3f} m) over the first '
+                             f'{check.steps} steps, no better than chance (does '
+                             f'{self.progress_name} reach the learner?); {what}')
+        else:
+            self.log.warning(f'pretrained policy worse than chance on this robot: '
+                             f'{distance:.3f} m over the first {check.steps} steps; {what}')
         self.changed()
 
     # -- wall-clock watch ----------------------------------------------------------------
@@ -390,7 +410,9 @@ class LearnerLoop:
         if state == STALE:
             level, message = 'STALE', 'sensors stale: holding the last command'
         elif self._bad_transfer():
-            level, message = 'WARN', 'pretrained policy worse than chance on this robot' + (
+            failed = 'worse than chance' if self.ctl.transfer.verdict == pretrained.BAD \
+                else 'made no progress'
+            level, message = 'WARN', f'pretrained policy {failed} on this robot' + (
                 ': actor restarted from zero' if self.ctl.actor_resets else '')
         elif self.counters.take_new():
             level, message = 'WARN', 'bad or unusual input in the last period (see counters)'
@@ -424,7 +446,7 @@ class LearnerLoop:
 
     def _bad_transfer(self):
         check = self.ctl.transfer
-        return check is not None and check.verdict == pretrained.BAD
+        return check is not None and check.verdict in pretrained.FAILED
 
     def summary(self):
         """Return a dict of what the run did: steps, timing percentiles (ms), counters."""
@@ -436,10 +458,41 @@ class LearnerLoop:
                 'fresh_transitions': self.ctl.fresh_starts, **self._transfer_values(),
                 'counters': dict(self.counters)}
 
+    def waiting(self, command_subscriptions):
+        """Return what the loop still waits for before its first step (empty once stepping).
+
+        ``command_subscriptions``: how many subscriptions the command topic has now.
+        """
+        if self.ctl.step_count or self.command is not None or self.done:
+            return []
+        waits = []
+        if not self.ready:
+            waits.append(f'{COMMANDS.name} to have {self.cfg.command_subscribers} '
+                         f'subscription(s) (has {command_subscriptions})')
+        streams = [JS] if self.counts_in_joint_states else [JS, self.progress_name]
+        waits += [f'a message on {name}' for name in streams
+                  if self.watchdog.last[name] is None]
+        return waits
+
+    def exit_line(self):
+        """Return the one line a run ends with: steps, distance, checkpoint, counters."""
+        path = self.cfg.checkpoint_path
+        if not path:
+            saved = 'no checkpoint (checkpoint_path is empty)'
+        elif self.last_checkpoint_step is not None and \
+                self.last_checkpoint_step == self.ctl.step_count and self.failure is None:
+            saved = f'checkpoint {path} (step {self.last_checkpoint_step})'
+        else:
+            saved = f'checkpoint {path} not written'
+        counts = {k: v for k, v in self.counters.items() if v}
+        return (f'stopped after {self.ctl.step_count} steps, {self.ctl.distance_m:.3f} m; '
+                f'{saved}' + (f'; counters {counts}' if counts else ''))
+
     def close(self):
         """Save the checkpoint, flush the step log, write the summary."""
-        if self.cfg.checkpoint_path and self.last_checkpoint_step != self.ctl.step_count:
-            self.save()
+        if self.cfg.checkpoint_path and self.last_checkpoint_step != self.ctl.step_count \
+                and self.failure is None:
+            self.save()  # not after a refused run: its steps are not the robot's
         if self.step_log is not None:
             self.step_log.close()
             self.step_log = None

@@ -171,3 +171,40 @@ class ObservationPairer:
         self._encoder_fresh = False
         self.answered_ns = stamp
         return stamp, angles, count, kind == self.BACKWARDS
+
+
+class PeerCheck:
+    """Learner side: tell a lockstep peer from a driver that publishes on its own clock.
+
+    The lockstep simulator puts ``WHEEL_JOINT`` in every joint state and advances one
+    control period per command. A driver (``servo_driver``, a ros2_control robot) publishes
+    at its own rate, without the count: a learner in lockstep would step on every message.
+    ``observation(stamp, counted)`` takes each new observation's stamp (ns) and whether it
+    carried the count; it returns the one-line reason to stop once ``close_limit`` new
+    observations in a row without the count came less than half a control period apart
+    (stamp time), else None. A peer that sends the count is never refused.
+    """
+
+    def __init__(self, period_ns, close_limit=2):
+        self.period_ns = int(period_ns)
+        self.close_limit = close_limit
+        self.lockstep = False  # seen the count: the lockstep simulator
+        self.close = 0
+        self.last = None
+
+    def observation(self, stamp, counted):
+        """Record a new observation; return the reason to stop, or None."""
+        if counted:
+            self.lockstep = True
+        last, self.last = self.last, stamp
+        if self.lockstep or last is None:
+            return None
+        gap = stamp - last
+        self.close = self.close + 1 if 0 < gap < self.period_ns / 2 else 0
+        if self.close < self.close_limit:
+            return None
+        return (f'mode is lockstep, but the joint states come every {gap / 1e9:.3f} s without '
+                f"the lockstep count (a joint named '{WHEEL_JOINT}'): lockstep is for the "
+                'btac_ros simulator; '
+                'a driver needs mode: realtime (-p mode:=realtime, or --params-file '
+                'config/real_robot.yaml)')

@@ -9,8 +9,10 @@ at step 0 with ``extra/pretrained`` (JSON: how it was made). A learner that load
   restored);
 * watches the distance over its first ``transfer_check_steps`` steps: below zero, the policy
   is worse than chance on this robot (random joint targets travel about nothing on
-  average). :class:`TransferCheck` says so once; with ``on_bad_transfer: reset``
-  :func:`reset_actor` sets the actor's weights to zero (the uniform policy), the critic stays.
+  average), and no progress at all is no better than chance (and often a progress sensor
+  that does not reach the learner). :class:`TransferCheck` says so once; with
+  ``on_bad_transfer: reset`` :func:`reset_actor` sets the actor's weights to zero (the
+  uniform policy), the critic stays.
 
 Not in the paper (sec. 5 learns every robot from scratch).
 """
@@ -22,7 +24,9 @@ PRETRAINED = 'pretrained'
 """Key of the ``extra/`` entry that marks a checkpoint written by ``btac pretrain``."""
 LAYOUT = 'layout'
 """Key of the ``extra/`` entry with the learner layout (JSON) a checkpoint was made for."""
-OK, BAD = 'ok', 'worse than chance'
+OK, BAD, NO_PROGRESS = 'ok', 'worse than chance', 'no progress'
+FAILED = (BAD, NO_PROGRESS)
+"""The verdicts of a transfer that did not beat chance (``on_bad_transfer`` applies)."""
 
 
 def pretrained_info(extra):
@@ -52,8 +56,8 @@ def reset_actor(agent):
 class TransferCheck:
     """Distance of the first ``steps`` learning steps after a pretrained load; a verdict once.
 
-    ``add(units)`` after each learning step returns None until the check ends, then OK or BAD
-    (the distance was below zero), once.
+    ``add(units)`` after each learning step returns None until the check ends, then once OK,
+    BAD (the distance was below zero) or NO_PROGRESS (exactly zero).
     """
 
     def __init__(self, steps):
@@ -70,5 +74,5 @@ class TransferCheck:
         self.units += units
         if self.done < self.steps:
             return None
-        self.verdict = BAD if self.units < 0 else OK
+        self.verdict = BAD if self.units < 0 else NO_PROGRESS if self.units == 0 else OK
         return self.verdict

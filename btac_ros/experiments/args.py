@@ -31,6 +31,17 @@ def nonnegative_int(text):
     return value
 
 
+ROS_DOMAINS = range(0, 233)  # the ROS_DOMAIN_ID values rmw accepts with the default ports
+
+
+def domain_id(text):
+    """Parse a ROS_DOMAIN_ID (0-232)."""
+    value = _number(int, text)
+    if value not in ROS_DOMAINS:
+        raise argparse.ArgumentTypeError(f'must be a ROS_DOMAIN_ID of 0-232, got {value}')
+    return value
+
+
 def positive_float(text):
     """Parse a finite float > 0."""
     value = _number(float, text)

@@ -14,12 +14,14 @@ import subprocess
 import sys
 
 from btac_ros.control import progress
-from btac_ros.control.contract import ENCODER_BITS, MAX_JOINTS, ODOM, POSE
+from btac_ros.control.contract import ENCODER_BITS, LEARNER_NODE, MAX_JOINTS, ODOM, POSE, \
+    WHEEL_ENCODER_BITS
 from btac_ros.control.driver_checks import DriverCheckConfig
 from btac_ros.experiments.args import name_list, nonnegative_float, positive_float
 
 DEFAULT_JOINTS = ('joint1', 'joint2')
 DEFAULT_MAX_PULSE_RATE = 2000.0   # pulses/s: 10 revolutions/s of the paper's 200-pulse wheel
+DEFAULT_LIMIT_MARGIN = 0.05  # rad outside --limits, without a learner's parameters file
 PROBE = 'btac_ros.ros.check_driver_probe'
 PROG = 'btac check-driver'
 
@@ -54,9 +56,11 @@ def ros_namespace(text):
 
 def add_arguments(parser):
     parser.add_argument('--params-file', metavar='YAML',
-                        help='learner parameter file (e.g. config/learner.yaml): joints, '
-                             'joint_low, joint_high, angle_tolerance, encoder_bits, '
-                             'max_pulses_per_step and control_period are read from it')
+                        help="the learner's parameters file (e.g. config/learner.yaml), "
+                             'checked as the learner checks it: joints, joint_low, joint_high, '
+                             'angle_tolerance, encoder_bits, max_pulses_per_step / '
+                             "control_period and progress_source come from it (the learner's "
+                             'defaults where it has none)')
     parser.add_argument('--joints', metavar='NAMES', type=name_list(MAX_JOINTS),
                         help=f'comma-separated joint names, 1 to {MAX_JOINTS} (default: from '
                              '--params-file, else joint1,joint2)')
@@ -112,116 +116,60 @@ def run(args) -> int:
     return subprocess.run(argv, check=False).returncode
 
 
-def load_learner_params(path):
-    """Return the ``ros__parameters`` mapping of the first node in a ROS parameter file."""
-    import yaml
+def learner_config(path):
+    """Return the :class:`LearnerConfig` that parameters file ``path`` gives the learner.
 
+    Checked as the learner node checks it (unknown keys and sections, then types and
+    ranges), so every value not in the file is the learner's own default. ValueError: one
+    line naming the file and the field.
+    """
+    from btac_ros.control.learner_config import LEARNER_PARAMS, LearnerConfig
+    from btac_ros.control.params_file import node_values, ParamsFileError
+    from btac_ros.core.settings import ConfigError, from_values
     try:
-        with open(path, encoding='utf-8') as stream:
-            data = yaml.safe_load(stream)
-    except OSError as error:
-        raise ValueError(f'--params-file: cannot read {path}: {error.strerror}') from None
-    except yaml.YAMLError as error:
-        raise ValueError(f'--params-file: {path} is not valid YAML: '
-                         f'{str(error).splitlines()[0]}') from None
-    if isinstance(data, dict):
-        for node_params in data.values():
-            if isinstance(node_params, dict) and isinstance(
-                    node_params.get('ros__parameters'), dict):
-                return node_params['ros__parameters']
-    raise ValueError(f'--params-file: {path} has no <node>: ros__parameters: mapping')
-
-
-def _param_number(params, field, default):
-    value = params.get(field, default)
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ValueError(f'--params-file: {field} must be a number, got {value!r}')
-    return value
-
-
-def _per_joint(value, n_joints, field):
-    values = value if isinstance(value, (list, tuple)) else [value]
-    try:
-        values = [float(v) for v in values]
-    except (TypeError, ValueError):
-        raise ValueError(f'--params-file: {field} must be a number or a list of numbers, '
-                         f'got {value!r}') from None
-    if len(values) == 1:
-        values = values * n_joints
-    if len(values) != n_joints:
-        raise ValueError(f'--params-file: {field} has {len(values)} values for {n_joints} '
-                         'joints')
-    return tuple(values)
-
-
-def limits_from_params(params, joints):
-    """Angle range per joint from the learner's ``joint_low``/``joint_high``, or None."""
-    if 'joint_low' not in params and 'joint_high' not in params:
-        return None
-    low = _per_joint(params.get('joint_low'), len(joints), 'joint_low')
-    high = _per_joint(params.get('joint_high'), len(joints), 'joint_high')
-    for name, lo, hi in zip(joints, low, high):
-        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-            raise ValueError(f'--params-file: range of {name} must be finite with joint_low < '
-                             f'joint_high, got {lo}:{hi}')
-    return low, high
-
-
-def _joints(args, params):
-    if args.joints is not None:
-        return args.joints
-    if 'joints' not in params:
-        return DEFAULT_JOINTS
-    joints = params['joints']
-    if not (isinstance(joints, list) and 1 <= len(joints) <= MAX_JOINTS
-            and all(isinstance(j, str) and j for j in joints) and len(set(joints)) == len(joints)):
-        raise ValueError(f'--params-file: joints must be a list of 1 to {MAX_JOINTS} distinct '
-                         f'names, got {joints!r}')
-    return tuple(joints)
+        return from_values(LearnerConfig, node_values(path, LEARNER_NODE, LEARNER_PARAMS))
+    except ParamsFileError as error:
+        raise ValueError(f'--params-file: {error}') from None
+    except ConfigError as error:
+        raise ValueError(f'--params-file: {path}: {error}') from None
 
 
 def config_from_args(args):
-    """Validate the parsed options together; raise ValueError naming the bad one."""
-    params = load_learner_params(args.params_file) if args.params_file else {}
-    joints = _joints(args, params)
+    """Validate the parsed options together; raise ValueError naming the bad one.
+
+    Options win over the learner's parameters file; without a file, the joints are
+    ``DEFAULT_JOINTS`` and nothing else comes from the learner.
+    """
+    learner = learner_config(args.params_file) if args.params_file else None
+    joints = args.joints or (learner.joints if learner else DEFAULT_JOINTS)
     if args.limits is not None:
         pairs = args.limits * len(joints) if len(args.limits) == 1 else args.limits
         if len(pairs) != len(joints):
             raise ValueError(f'--limits: {len(pairs)} ranges for {len(joints)} joints')
         limits = tuple(p[0] for p in pairs), tuple(p[1] for p in pairs)
+    elif learner is not None and len(learner.joints) == len(joints):
+        limits = learner.joint_low, learner.joint_high
     else:
-        limits = limits_from_params(params, joints)
+        limits = None
     low, high = limits if limits is not None else ((-math.inf,) * len(joints),
                                                    (math.inf,) * len(joints))
     if args.max_pulse_rate is not None:
         max_pulse_rate = args.max_pulse_rate
-    elif 'max_pulses_per_step' in params:
-        period = _param_number(params, 'control_period', 0.2)
-        if not period > 0:
-            raise ValueError(f'--params-file: control_period must be > 0, got {period}')
-        max_pulse_rate = _param_number(params, 'max_pulses_per_step', 0) / period
-        if not max_pulse_rate > 0:
-            raise ValueError('--params-file: max_pulses_per_step must be > 0')
+    elif learner is not None:
+        max_pulse_rate = learner.max_pulses_per_step / learner.control_period
     else:
         max_pulse_rate = DEFAULT_MAX_PULSE_RATE
-    limit_margin = (args.limit_margin if args.limit_margin is not None
-                    else _param_number(params, 'angle_tolerance', 0.05))
-    if not (math.isfinite(limit_margin) and limit_margin >= 0):
-        raise ValueError(f'--params-file: angle_tolerance must be >= 0, got {limit_margin}')
-    encoder_bits = (args.encoder_bits if args.encoder_bits is not None
-                    else params.get('encoder_bits', 32))
-    if encoder_bits not in ENCODER_BITS:
-        raise ValueError(f'--params-file: encoder_bits must be 16, 32 or 64, got {encoder_bits}')
+    limit_margin = args.limit_margin if args.limit_margin is not None \
+        else learner.angle_tolerance if learner else DEFAULT_LIMIT_MARGIN
+    encoder_bits = args.encoder_bits if args.encoder_bits is not None \
+        else learner.encoder_bits if learner else WHEEL_ENCODER_BITS
     if args.move and limits is None:
         raise ValueError('--move needs the joint limits (--limits or --params-file)')
     if args.move and args.move_size <= args.tolerance:
         raise ValueError(f'--move-size ({args.move_size}) must exceed --tolerance '
                          f'({args.tolerance}), or a motionless driver would pass')
-    source = args.progress_source or params.get('progress_source', progress.WHEEL)
-    if source not in progress.SOURCES:
-        raise ValueError(f'--params-file: progress_source must be one of '
-                         f'{", ".join(progress.SOURCES)}, got {source!r}')
-    topic = args.progress_topic or params.get('progress_topic') or ''
+    source = args.progress_source or (learner.progress_source if learner else progress.WHEEL)
+    topic = args.progress_topic or (learner.progress_topic if learner else '')
     if source != progress.WHEEL and not topic:
         topic = (ODOM if source == progress.ODOMETRY else POSE).name
     return DriverCheckConfig(

@@ -1,10 +1,11 @@
 """``btac graph``: the simulator node and the learner node as two processes, one ROS 2 graph.
 
-Each run gets a fresh ``ROS_DOMAIN_ID`` (1-90), ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``
-and ``ROS_LOG_DIR`` inside the run folder; the children inherit the rest of the
-environment. Progress is the learner's step log. When the learner has done ``--steps``
-steps it saves its checkpoint and exits; the simulator is then stopped with SIGINT (then
-SIGTERM, then SIGKILL if it hangs).
+Each run gets ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, ``ROS_LOG_DIR`` inside the
+run folder and a ROS domain (:func:`graph_domain`: ``--domain``, else the environment's
+``ROS_DOMAIN_ID``, else a random one of 1-90; the summary prints it); the children inherit
+the rest of the environment. Progress is the learner's step log. When the learner has done
+``--steps`` steps it saves its checkpoint and exits; the simulator is then stopped with
+SIGINT (then SIGTERM, then SIGKILL if it hangs).
 
 Run folder (``--out``): ``steps.csv`` (step,reward,distance_cm), ``learning_curve.png``,
 ``checkpoint.npz``, ``summary.json``, ``learner.log``, ``simulator.log``, ``ros_log/``.
@@ -25,6 +26,7 @@ import time
 import numpy as np
 
 from btac_ros.control import progress
+from btac_ros.control.contract import LEARNER_NODE
 from btac_ros.experiments import record
 from btac_ros.experiments.args import fail
 from btac_ros.control.processes import start, stop
@@ -38,7 +40,8 @@ PROGRESS = {'wheel': progress.WHEEL, 'odometry': progress.ODOMETRY, 'camera': pr
 
 def add_arguments(parser):
     from btac_ros.core.agents import ALGORITHMS
-    from btac_ros.experiments.args import nonnegative_int, positive_float, positive_int
+    from btac_ros.experiments.args import domain_id, nonnegative_int, positive_float, \
+        positive_int
     from btac_ros.robots.models import ROBOTS
     parser.add_argument('--robot', default='a', choices=ROBOTS,
                         help='simulated robot (a); c is the 8-servo quadruped')
@@ -75,6 +78,9 @@ def add_arguments(parser):
     parser.add_argument('--variant-seed', type=nonnegative_int, default=0,
                         help='randomized robot (btac_ros/robots/variants.py; 1000 and up are '
                              'held out) (0: as built)')
+    parser.add_argument('--domain', type=domain_id, default=None, metavar='N',
+                        help="ROS_DOMAIN_ID of the run (default: the environment's "
+                             'ROS_DOMAIN_ID when set, else a random one of 1-90)')
     parser.add_argument('--checkpoint', metavar='FILE', default=None,
                         help='start the learner from this checkpoint (btac pretrain); it is '
                              'copied to <out>/checkpoint.npz, which the learner continues')
@@ -86,11 +92,20 @@ def seeds(seed):
     return int(sim_ss.generate_state(1)[0]), int(learner_ss.generate_state(1)[0])
 
 
+def graph_domain(domain_id=None):
+    """Return a run's ROS domain: ``domain_id``, else ``ROS_DOMAIN_ID`` if set, else 1-90."""
+    if domain_id is not None:
+        return int(domain_id)
+    if os.environ.get('ROS_DOMAIN_ID', '').strip():
+        return int(os.environ['ROS_DOMAIN_ID'])
+    return random.SystemRandom().randint(1, 90)
+
+
 def ros_env(out, domain_id=None):
     """Return the children's environment: os.environ plus loopback, domain and log folder."""
     env = dict(os.environ)
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    env['ROS_DOMAIN_ID'] = str(domain_id or random.SystemRandom().randint(1, 90))
+    env['ROS_DOMAIN_ID'] = str(graph_domain(domain_id))
     env['ROS_LOG_DIR'] = str(pathlib.Path(out) / 'ros_log')
     env.setdefault('PYTHONUNBUFFERED', '1')
     return env
@@ -354,8 +369,8 @@ def plot_track(path, table_path, title):
     plt.close(fig)
 
 
-def summarize(out, robot, algorithm, wall_s):
-    """Return the printed summary of a finished run in ``out``."""
+def summarize(out, robot, algorithm, wall_s, domain_id):
+    """Return the printed summary of a finished run in ``out`` (on ROS domain ``domain_id``)."""
     out = pathlib.Path(out)
     step, reward, distance = read_steps(out / 'steps.csv')
     info = json.loads((out / 'summary.json').read_text())
@@ -364,7 +379,7 @@ def summarize(out, robot, algorithm, wall_s):
     last = min(1000, n)
     lines = [
         f'btac graph: robot {robot}, {algorithm}, {n} steps in {wall_s:.1f} s '
-        f'({n / max(wall_s, 1e-9):.0f} steps/s including start-up)',
+        f'({n / max(wall_s, 1e-9):.0f} steps/s including start-up), ROS domain {domain_id}',
         f'  distance: {distance[-1] if n else 0.0:.1f} cm in total, '
         f'{distance[-1] - (distance[-last - 1] if n > last else 0.0) if n else 0.0:.1f} cm '
         f'over the last {last} steps; mean reward {reward.mean() if n else 0.0:.2f} pulses/step',
@@ -383,15 +398,24 @@ def run(args):
     if args.bus and (args.bag or args.progress != 'wheel'):
         return fail('graph', '--bus: the simulated bus carries the servos and the wheel; '
                              'it does not combine with --bag or --progress')
+    if args.params_file:
+        from btac_ros.control.learner_config import LEARNER_PARAMS
+        from btac_ros.control.params_file import node_values, ParamsFileError
+        try:
+            node_values(args.params_file, LEARNER_NODE, LEARNER_PARAMS)
+        except ParamsFileError as exc:
+            return fail('graph', f'--params-file: {exc}')
     if args.checkpoint is not None and not args.params_file:
         from btac_ros.experiments.robot_life import checkpoint_problem
         problem = checkpoint_problem(args.checkpoint, args.robot, algorithm=args.algorithm)
         if problem:
             return fail('graph', f'--checkpoint: {problem}')
+    domain = graph_domain(args.domain)
     try:
         with hosts.network(args.hosts) as net:
             code, wall = run_graph(args.robot, args.steps, args.seed, args.out, args.realtime,
                                    args.algorithm, args.timeout, not args.no_progress,
+                                   domain_id=domain,
                                    params_file=args.params_file, net=net, bag=args.bag,
                                    source=args.progress, variant=args.variant_seed,
                                    checkpoint=args.checkpoint, bus=args.bus)
@@ -403,7 +427,7 @@ def run(args):
     step, _, distance = read_steps(out / 'steps.csv')
     plot_curve(out / 'learning_curve.png', step, distance,
                f'robot {args.robot}, {args.algorithm}, seed {args.seed} (ROS 2 graph)')
-    print(summarize(out, args.robot, args.algorithm, wall))
+    print(summarize(out, args.robot, args.algorithm, wall, domain))
     if args.progress == 'camera':
         errors = tracker_table(out)
         plot_track(out / 'tracker.png', out / 'tracker.csv',

@@ -87,15 +87,18 @@ def scan(args):
 def calibrate(args, ask=None):
     """Record ticks_low/ticks_high by hand; ``ask(prompt)`` returns the answer (tests)."""
     import yaml
+    from btac_ros.control.contract import SERVO_DRIVER_NODE
     from btac_ros.control.driver_config import ServoDriverConfig
-    from btac_ros.core.settings import ConfigError, from_values
+    from btac_ros.control.params_file import node_values, ParamsFileError
+    from btac_ros.core.settings import ConfigError, from_values, param_table
     from btac_ros.drivers.hardware import open_bus_port, StartupError
-    from btac_ros.experiments.check_driver_cli import load_learner_params
     try:
-        params = load_learner_params(args.params_file)
+        params = node_values(args.params_file, SERVO_DRIVER_NODE, param_table(ServoDriverConfig))
         cfg = from_values(ServoDriverConfig, params)
-    except (ValueError, ConfigError) as exc:
-        return fail('servos', exc)
+    except ParamsFileError as exc:
+        return fail('servos', f'--params-file: {exc}')
+    except ConfigError as exc:
+        return fail('servos', f'--params-file: {args.params_file}: {exc}')
     if not cfg.bus:
         return fail('servos', f"--params-file: hardware is {cfg.hardware!r}; calibrate needs "
                               "'feetech' or 'dynamixel'")

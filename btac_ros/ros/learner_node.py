@@ -108,9 +108,17 @@ class LearnerNode:
             self._distance_msg.data = distance
             self.pub_distance.publish(self._distance_msg)
         if self.loop.done:
-            self.done = True
-            if self.on_done is not None:
-                self.on_done()
+            self._finish()
+
+    def _finish(self):
+        self.done = True
+        if self.on_done is not None:
+            self.on_done()
+
+    @property
+    def failure(self):
+        """Why the learner stopped on its own (one line), or None."""
+        return self.loop.failure
 
     def _changed(self):
         self.diagnostics.publish()
@@ -139,6 +147,9 @@ class LearnerNode:
         self.loop.joint_state(time.monotonic(),
                               stamp_ns(msg.header.stamp.sec, msg.header.stamp.nanosec),
                               msg.name, msg.position)
+        if self.loop.failure is not None:
+            self._finish()
+            return
         if self.sub_enc is not None and self.loop.counts_in_joint_states:
             # Lockstep with the count in the joint state: one message per step, not two
             # (the simulator stops publishing wheel_encoder when nobody subscribes).
@@ -168,6 +179,8 @@ class LearnerNode:
 
     def _on_watch(self):
         loop = self.loop
+        if loop.done:
+            return
         if not loop.ready and self.pub_cmd.get_subscription_count() >= \
                 self.cfg.command_subscribers:
             self._start()
@@ -191,6 +204,15 @@ class LearnerNode:
         self._align.cancel()
         self.node.create_timer(self.cfg.control_period, self._on_tick, clock=self._system)
         self._on_tick()
+
+    # -- reports -------------------------------------------------------------------------
+    def waiting(self):
+        """Return what the learner waits for before it can step (the runner says so)."""
+        return self.loop.waiting(self.pub_cmd.get_subscription_count())
+
+    def exit_line(self):
+        """Return the run's one closing line."""
+        return self.loop.exit_line()
 
     # -- shutdown ------------------------------------------------------------------------
     def summary(self):

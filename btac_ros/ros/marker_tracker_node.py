@@ -125,6 +125,12 @@ class MarkerTrackerNode:
         return Status(level, message, {'detection_rate': '' if rate is None else f'{rate:.3f}',
                                        **self.counters})
 
+    def waiting(self):
+        """Return what the tracker waits for: a camera image (from a topic) or its info."""
+        if self.cfg.device or self.counters['frames'] or self.counters['bad_images']:
+            return []
+        return [f'a camera on {c.CAMERA_IMAGE.name} and {c.CAMERA_INFO.name}']
+
     def close(self):
         if self._csv is not None:
             self._csv.close()

@@ -14,11 +14,12 @@ import os
 import sys
 import time
 
+from btac_ros.control import contract as c
 from btac_ros.control.bag import adapted_qos, BagWriter, DEFAULT_TOPICS, known_type, \
     qos_profile, RecorderConfig, RecorderStatus, Recording
 from btac_ros.core.settings import param_table
 
-NAME = 'recorder'
+NAME = c.RECORDER_NODE
 THROTTLE = 5.0
 RECORDER_PARAMS = param_table(RecorderConfig)
 MATCH_PERIOD = 0.05  # s between looks at the subscriptions' publisher counts
@@ -144,6 +145,12 @@ class RecorderNode:
             reliable, transient = adapted_qos(offered_profiles(infos, types[0]))
             self.pending.remove(topic)
             self._subscribe(topic, types[0], reliable, transient)
+
+    def waiting(self):
+        """Return what the recorder waits for while no message arrived (a graph to record)."""
+        if self.added:
+            return []
+        return [f'a message on any of {", ".join(sorted({*self.unmatched, *self.pending}))}']
 
     def close(self):
         """Write what is queued, close the bag (summary, metadata.yaml), log the counts."""

@@ -24,7 +24,7 @@ from btac_ros.drivers.hardware import open_board, open_bus, open_encoder, open_s
 from btac_ros.drivers.pca9685 import actual_frequency
 from btac_ros.drivers.pwm_servos import I2C_ERRORS, Servos
 
-NAME = 'servo_driver'
+NAME = c.SERVO_DRIVER_NODE
 PARAMS = param_table(ServoDriverConfig)
 THROTTLE = 5.0
 
@@ -43,16 +43,19 @@ class ServoDriverNode:
         self.cfg = cfg
         self.log = node.get_logger()
         self.done = False
-        self.servos = self.bus = None
-        # The encoder first: a fault there leaves the servos untouched.
-        self.encoder = open_encoder(cfg)
+        self.servos = self.bus = self.encoder = None
+        # The servo port or board first (what a person checks first), then the encoder;
+        # torque comes on only once both are open, so an encoder fault leaves the servos be.
         try:
             if cfg.bus:
                 self.bus = open_servo_bus(cfg)
-                self.servos = BusServos(cfg, self.bus, time.monotonic())
             else:
                 self.bus = open_bus(cfg)
                 board = open_board(cfg, self.bus)
+            self.encoder = open_encoder(cfg)
+            if cfg.bus:
+                self.servos = BusServos(cfg, self.bus, time.monotonic())
+            else:
                 self.servos = Servos(cfg, board, time.monotonic())
         except Exception:
             self._close_hardware()
@@ -155,12 +158,20 @@ class ServoDriverNode:
                   **counters}
         return Status(level, message, values)
 
+    def waiting(self):
+        """Return what the driver waits for: the first command (it holds until then)."""
+        if self.servos.commands:
+            return []
+        return [f'commands on {c.COMMANDS.name} '
+                f'({self.node.count_publishers(c.COMMANDS.name)} publisher(s))']
+
     def _close_hardware(self):
         if self.servos is not None:
             self.servos.close()
         if self.bus is not None:
             self.bus.close()
-        self.encoder.close()
+        if self.encoder is not None:
+            self.encoder.close()
 
     def close(self):
         """Shutdown: rest pose or full off, then release the bus and the encoder."""

@@ -62,6 +62,7 @@ class SimulatorNode:
         self.counters = Counters(COUNTERS)
         self.gate = CommandGate()
         self.steps = 0
+        self.commanded = False  # a command arrived (the runner's waiting line stops)
         self._js = JointState()
         self._js.name = list(self.sim.joint_names)
         if cfg.mode == 'lockstep':
@@ -172,6 +173,7 @@ class SimulatorNode:
 
     # -- commands ------------------------------------------------------------------------
     def _on_command(self, msg):
+        self.commanded = True
         angles, problem = inputs.command_angles(msg.data, self.low, self.high)
         if problem is not None:
             self.counters.add(problem)
@@ -235,6 +237,13 @@ class SimulatorNode:
         if self.camera is not None:
             values['carried_back'] = self.camera.carried
         return Status(level, message, values)
+
+    def waiting(self):
+        """Return what the simulator waits for: a learner's commands (not on a bus)."""
+        if self.commanded or self.cfg.bus:
+            return []
+        return [f'commands on {c.COMMANDS.name} '
+                f'({self.node.count_publishers(c.COMMANDS.name)} publisher(s))']
 
     def close(self):
         """Log the step count and CPU time spent stepping; disconnect the physics client."""

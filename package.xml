@@ -33,6 +33,7 @@
   <exec_depend>python3-pybullet-pip</exec_depend>
   <exec_depend>python3-opencv</exec_depend>
   <exec_depend>python3-mcap-pip</exec_depend>
+  <exec_depend>python3-evdev</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <!-- test/test_lint.py runs ruff (from pip, setup.py [test]) with ament_flake8/pep257's rules. -->

@@ -40,6 +40,10 @@ setup(
         # The marker tracker (btac_ros.vision): OpenCV's ArUco detector and solvePnP, the
         # standard for fiducial markers, rather than a detector of our own; headless build.
         'opencv-python-headless>=4.8,<6',
+        # The gamepad node (btac_ros.drivers.gamepad): the Linux input subsystem's own
+        # Python binding (it also makes the virtual pad the tests drive through uinput),
+        # rather than parsing /dev/input ourselves. Built from source: needs linux/input.h.
+        'evdev>=1.6,<3; sys_platform == "linux"',
     ],
     extras_require={
         # `btac sweep` / `btac robot --executor ray`: runs on a Ray cluster (optional).
@@ -81,6 +85,7 @@ setup(
             'servo_driver = btac_ros.ros.servo_driver_node:main',
             'recorder = btac_ros.ros.recorder_node:main',
             'marker_tracker = btac_ros.ros.marker_tracker_node:main',
+            'gamepad = btac_ros.ros.gamepad_node:main',
             'btac = btac_ros.cli:main',
         ],
     },

@@ -89,6 +89,14 @@ learner:
     max_steps: 0
     # steps start once the command topic has this many subscriptions (the driver; more with a recorder or probe listening), so no first command is lost; 0 = do not wait
     command_subscribers: 1
+    # sensor_msgs/Joy of a gamepad (btac_ros gamepad or joy_node): e-stop, pause, carry back, intervene (docs/hands_on.md); '' = none
+    joy_topic: joy
+    # YAML file of the joy buttons and axes (docs/hands_on.md); '' = the xpad defaults
+    joy_mapping: ''
+    # the e-stop button is held to run: released, or joy silent for joy_timeout, is stopped
+    joy_deadman: false
+    # joy_deadman: s without a joy message that stop the robot
+    joy_timeout: 0.5
     # per-step log step,reward,distance_cm; '' = none
     steps_csv: ''
     # JSON summary (steps, latency, counters) at exit; '' = none

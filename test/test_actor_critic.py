@@ -314,3 +314,24 @@ def test_sparse_state_dict_round_trip_and_bad_input():
         other.load_state_dict({k: v for k, v in state.items() if k != 'theta_features'})
     with pytest.raises(ValueError, match='theta'):
         other.load_state_dict({**state, 'theta_features': state['theta_features'] + 3})
+
+
+@pytest.mark.parametrize('make_policy', [
+    lambda: BinaryTreePolicy.ordered(8, 4),
+    lambda: SoftmaxPolicy(8, 4),
+    lambda: FactoredSoftmaxPolicy((2, 4), 4),
+    lambda: NdTreePolicy((2, 4), 4, layout='factored'),
+])
+def test_take_learns_along_the_taken_actions_path(make_policy):
+    x = np.array([1.0, 0.0, 0.0, 0.0])
+    agent = ActorCritic(make_policy(), 4, gamma=0.0, alpha_pi=0.5, rng=0)
+    sampled = agent.start(x)
+    person = (sampled + 3) % 8
+    agent.take(person)
+    before = agent.policy.log_prob(x, person)
+    agent.step(10.0, x)                       # delta = 10 - V(s) > 0 along the taken path
+    assert agent.policy.log_prob(x, person) > before
+    rows, coef = agent.policy.eligibility(x, person)
+    assert len(rows) and np.all(np.isfinite(coef))
+    with pytest.raises(RuntimeError, match='before start'):
+        ActorCritic(make_policy(), 4).take(0)

@@ -29,7 +29,7 @@ def test_help_works_under_python_OO():
              for name in ('puddle', 'robot', 'sweep', 'graph', 'check-driver', 'record', 'plot')]
     runs += [['-m', f'btac_ros.ros.{node}', '--help']
              for node in ('learner_node', 'simulator_node', 'servo_driver_node', 'recorder_node',
-                          'marker_tracker_node')]
+                          'marker_tracker_node', 'gamepad_node')]
     for argv in runs:
         result = subprocess.run([sys.executable, '-OO', *argv], capture_output=True,
                                 text=True, timeout=60)

@@ -20,11 +20,12 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 NODES = {'learner': 'learner_node', 'simulator': 'simulator_node',
          'servo_driver': 'servo_driver_node', 'marker_tracker': 'marker_tracker_node',
-         'recorder': 'recorder_node'}
+         'recorder': 'recorder_node', 'gamepad': 'gamepad_node'}
 # A key of each node to misspell, and the spelling.
 TYPOS = {'learner': ('alpah_v', 'alpha_v'), 'simulator': ('robt', 'robot'),
          'servo_driver': ('pulse_hi_us', 'pulse_high_us'),
-         'marker_tracker': ('marker_hieght', 'marker_height'), 'recorder': ('topcs', 'topics')}
+         'marker_tracker': ('marker_hieght', 'marker_height'), 'recorder': ('topcs', 'topics'),
+         'gamepad': ('autorepeat', 'autorepeat_rate')}
 CASES = ('unknown key', 'unknown section', 'missing file', 'not YAML', 'unknown -p')
 
 
@@ -122,6 +123,16 @@ def test_the_shipped_real_robot_file_runs_against_the_same_driver(kids):
     log = kids.log('learner')
     assert 'lockstep is for' not in log
     assert re.search(r'stopped after 5 steps, -?\d+\.\d{3} m; no checkpoint', log), log
+
+
+def test_a_bad_joy_mapping_is_one_line_and_exit_2(tmp_path):
+    path = tmp_path / 'pad.yaml'
+    path.write_text('estop: 1\nresme: 7\n')
+    run = subprocess.run(node_argv('learner_node', joy_mapping=path), capture_output=True,
+                         text=True, timeout=60, env=child_env(fresh_domain(), tmp_path))
+    assert run.returncode == 2 and run.stderr.strip().splitlines() == [
+        f"learner: invalid parameter 'joy_mapping': {path}: 'resme' is not a joy mapping "
+        "parameter; did you mean 'resume'?"]
 
 
 def test_a_node_without_peers_says_what_it_waits_for_and_how_it_ended(kids):

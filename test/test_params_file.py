@@ -113,8 +113,9 @@ def node_tables():
     from btac_ros.control.simulator_config import SIMULATOR_PARAMS
     from btac_ros.control.tracker_config import TRACKER_PARAMS
     from btac_ros.core.settings import param_table
+    from btac_ros.control.gamepad_config import GAMEPAD_PARAMS
     from btac_ros.ros.recorder_node import RECORDER_PARAMS
-    return {'learner': LEARNER_PARAMS, 'simulator': SIMULATOR_PARAMS,
+    return {'gamepad': GAMEPAD_PARAMS, 'learner': LEARNER_PARAMS, 'simulator': SIMULATOR_PARAMS,
             'marker_tracker': TRACKER_PARAMS, 'servo_driver': param_table(ServoDriverConfig),
             'recorder': RECORDER_PARAMS}
 

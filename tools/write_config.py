@@ -14,6 +14,7 @@ from btac_ros.control.learner_config import LEARNER_PARAMS
 from btac_ros.core.settings import PAPER_ROBOT, Param, param_table, param_yaml, RATE_NAMES, \
     TUNED_ROBOT
 from btac_ros.control.driver_config import ServoDriverConfig
+from btac_ros.control.gamepad_config import GAMEPAD_PARAMS
 from btac_ros.control.simulator_config import SIMULATOR_PARAMS
 from btac_ros.control.tracker_config import TRACKER_PARAMS
 from btac_ros.robots.models import MODELS
@@ -37,6 +38,8 @@ FILES = {
     'marker_tracker': (TRACKER_PARAMS, 'marker_tracker node defaults (docs/camera_progress.md): '
                                        "the simulator's camera set-up; `marker_tracker "
                                        "--help` lists the same."),
+    'gamepad': (GAMEPAD_PARAMS, 'gamepad node defaults (docs/hands_on.md); `gamepad --help` '
+                                'lists the same.'),
     'servo_driver': (param_table(ServoDriverConfig),
                      'servo_driver node defaults (docs/driver_contract.md); `servo_driver '
                      '--help` lists the same.'),

@@ -64,6 +64,10 @@ CAMERA_INFO = Topic('camera/camera_info', 'sensor_msgs/msg/CameraInfo', SENSOR)
 FLOOR_FRAME = 'floor'
 TRACKER_NODE = 'marker_tracker'
 
+# A person's gamepad (control.joy): the joy package's topic, reliable as joy_node's.
+JOY = Topic('joy', 'sensor_msgs/msg/Joy', RELIABLE)
+JOY_FRAME = 'joy'  # joy_node's header.frame_id
+
 # The robot's side: what a driver (or the simulator) publishes and subscribes.
 SENSOR_TOPICS = (JOINT_STATES, WHEEL_ENCODER)
 LEARNER_TOPICS = (COMMANDS, REWARD, DISTANCE)
@@ -72,13 +76,20 @@ LEARNER_TOPICS = (COMMANDS, REWARD, DISTANCE)
 SAVE_CHECKPOINT = '~/save_checkpoint'   # Trigger
 SET_LEARNING = '~/set_learning'         # SetBool: false pauses learning, the policy acts
 RESET = '~/reset'                       # Trigger: simulated time and encoder back to zero
+RELAX_NAME = 'relax'
+RELAX = f'~/{RELAX_NAME}'               # Trigger: the driver's servos limp until a command
 
 LEARNER_NODE = 'learner'
 SIMULATOR_NODE = 'simulator'
 SERVO_DRIVER_NODE = 'servo_driver'
 RECORDER_NODE = 'recorder'
-NODES = (LEARNER_NODE, SIMULATOR_NODE, SERVO_DRIVER_NODE, TRACKER_NODE, RECORDER_NODE)
+GAMEPAD_NODE = 'gamepad'
+NODES = (LEARNER_NODE, SIMULATOR_NODE, SERVO_DRIVER_NODE, TRACKER_NODE, RECORDER_NODE,
+         GAMEPAD_NODE)
 """The package's nodes: the sections a parameters file may hold (control.params_file)."""
+
+# The drivers' relax services the learner calls on an e-stop (relative: in its namespace).
+RELAX_SERVICES = tuple(f'{node}/{RELAX_NAME}' for node in (SERVO_DRIVER_NODE, SIMULATOR_NODE))
 
 # Clocks and sizes.
 MODES = ('lockstep', 'realtime')

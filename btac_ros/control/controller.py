@@ -55,6 +55,7 @@ class LearningController:
         self.distance_units = 0  # progress since the start: pulses, or pose units
         self.fresh_starts = 0
         self.command = None
+        self.action = None  # the flat index of the last executed action
         self.in_transition = False
         self.pretrained = None  # the btac pretrain record of a loaded pretrained checkpoint
         self.transfer = None  # its TransferCheck, while it runs
@@ -93,13 +94,21 @@ class LearningController:
                 self._features[u] = x
         return x
 
+    def action_indices(self, action):
+        """Return the target index of each joint of flat row-major ``action``."""
+        return [int(i) for i in np.unravel_index(int(action), self.positions)]
+
     def action_angles(self, action):
         """Return the target angles (rad) of flat row-major ``action`` over the joint grid."""
         index = np.unravel_index(int(action), self.positions)
         return np.array([t[i] for t, i in zip(self.target_angles, index)])
 
-    def act(self, reading, measured):
+    def act(self, reading, measured, person=None):
         """Run one control step on a progress ``reading`` and ``measured`` angles.
+
+        ``person``: target indices (one per joint) a person chose (control.joy): executed
+        instead of the sampled action, and the actor learns along their path
+        (:meth:`~btac_ros.core.actor_critic.ActorCritic.take`).
 
         ``reading``: the encoder count, or a :class:`~btac_ros.control.progress.Pose`.
         Returns (command float64[N], reward or None, units or None); reward is None for a
@@ -124,6 +133,11 @@ class LearningController:
             action = self.agent.start_trusted(idx, val)
             self.in_transition = True
             self.fresh_starts += 1
+        if person is not None:
+            action = int(np.ravel_multi_index(tuple(person), self.positions))
+            if self.in_transition:  # not after an actor reset, which ended the transition
+                self.agent.take(action)
+        self.action = int(action)
         # Departure from the paper: with max_step_change set, the executed target may differ
         # from the sampled action; the eligibility stays that of the sampled action.
         self.command = self.safety(self.action_angles(action), reference=measured)

@@ -12,7 +12,7 @@ import json
 import math
 
 from btac_ros.control import progress
-from btac_ros.control.contract import ENCODER_BITS, MAX_JOINTS, MODES, ODOM, POSE
+from btac_ros.control.contract import ENCODER_BITS, JOY, MAX_JOINTS, MODES, ODOM, POSE
 from btac_ros.core import settings as paper
 from btac_ros.core.agents import ALGORITHMS, estimate_actor_mb, STATE_CODINGS, TREE_LAYOUTS
 from btac_ros.core.state_coding import AUTO_CODING, resolve_coding
@@ -151,6 +151,15 @@ class LearnerConfig:
                                           'subscriptions (the driver; more with a recorder or '
                                           'probe listening), so no first command is lost; 0 = '
                                           'do not wait')
+    joy_topic: str = setting(JOY.name, 'sensor_msgs/Joy of a gamepad (btac_ros gamepad or '
+                                    "joy_node): e-stop, pause, carry back, intervene "
+                                    "(docs/hands_on.md); '' = none")
+    joy_mapping: str = setting('', "YAML file of the joy buttons and axes (docs/hands_on.md); "
+                                   "'' = the xpad defaults")
+    joy_deadman: bool = setting(False, 'the e-stop button is held to run: released, or joy '
+                                       'silent for joy_timeout, is stopped')
+    joy_timeout: float = setting(0.5, 'joy_deadman: s without a joy message that stop the '
+                                      'robot')
     steps_csv: str = setting('', "per-step log step,reward,distance_cm; '' = none")
     summary_path: str = setting('', "JSON summary (steps, latency, counters) at exit; '' = "
                                     'none')
@@ -188,13 +197,32 @@ class LearnerConfig:
         check(is_finite_number(self.max_step_change) and self.max_step_change >= 0,
               'max_step_change',
               f'must be a finite number >= 0 (0 = off), got {self.max_step_change!r}')
-        for name in ('checkpoint_path', 'steps_csv', 'summary_path'):
+        for name in ('checkpoint_path', 'steps_csv', 'summary_path', 'joy_topic',
+                     'joy_mapping'):
             check(isinstance(getattr(self, name), str), name, 'must be a string')
+        self._check_joy()
         mb = self.actor_mb
         check(mb <= self.max_actor_mb, 'max_actor_mb',
               f'{self.algorithm} ({self.tree_layout}) over {self.n_joints} joints needs an '
               f'estimated {mb:.0f} MB of actor memory, above max_actor_mb = '
               f'{self.max_actor_mb:g}')
+
+    def _check_joy(self):
+        from btac_ros.control.joy import load_mapping
+        check(isinstance(self.joy_deadman, bool), 'joy_deadman', 'must be true or false')
+        check(not self.joy_deadman or self.joy_topic, 'joy_deadman',
+              'needs a joy_topic: held-to-run without a gamepad would never run')
+        _positive(self, 'joy_timeout')
+        try:
+            mapping = load_mapping(self.joy_mapping)
+        except ValueError as exc:  # the file's own one-line reason
+            raise ConfigError('joy_mapping', str(exc)) from None
+        object.__setattr__(self, '_joy', mapping)
+
+    @property
+    def joy(self):
+        """Return the :class:`~btac_ros.control.joy.JoyMapping` of ``joy_mapping``."""
+        return self._joy
 
     def _check_joints(self):
         joints = self.joints

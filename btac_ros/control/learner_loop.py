@@ -13,7 +13,10 @@ values (called last in a step, after ``done`` is set). It holds the
   retried by the next sensor message or watch; while STALE the last command is held
   (re-published once per period); data older than a period starts a fresh transition;
 * the watchdog's edges: STALE stops learning (realtime) or waits (lockstep);
-* live parameter changes, taken at the next step; checkpoints, step log and summary.
+* live parameter changes, taken at the next step; checkpoints, step log and summary;
+* a person's hand (``joy``, :mod:`btac_ros.control.joy`): e-stop (nothing is sent, the
+  driver is told to relax), pause, carry back (the last command held, no progress counted),
+  intervention (the person's targets are the action, and the actor learns along them).
 
 Nothing is sent before ``ready`` (the node sets it once the command topic has the
 subscriptions it waits for), so the first commands are not lost.
@@ -25,7 +28,7 @@ import os
 import pathlib
 import time
 
-from btac_ros.control import inputs, pretrained, progress
+from btac_ros.control import inputs, joy, pretrained, progress
 from btac_ros.control.contract import COMMANDS, JOINT_STATES, WHEEL_ENCODER
 from btac_ros.control.checkpoint import load_checkpoint, remove_stale_temporaries, \
     save_checkpoint
@@ -46,7 +49,8 @@ PERIOD_PREFIX = 'period:'  # realtime commands' layout label: period index k
 COUNTERS = (inputs.EMPTY, inputs.WRONG_LENGTH, inputs.DUPLICATE_JOINT, inputs.MISSING_JOINT,
             inputs.UNKNOWN_JOINTS, inputs.NON_FINITE, inputs.OUT_OF_LIMITS, 'encoder_jump',
             'time_backwards', 'duplicate_joint_states', 'resent_commands', 'stale_events',
-            'checkpoint_errors', 'old_observations', 'held_periods', 'parameter_changes')
+            'checkpoint_errors', 'old_observations', 'held_periods', 'parameter_changes',
+            'estops', 'carry_backs', 'human_steps')
 
 
 class LearnerLoop:
@@ -58,8 +62,10 @@ class LearnerLoop:
     is the wall clock.
     """
 
-    def __init__(self, cfg, *, send, learned, log, changed=lambda: None, wall_ns=time.time_ns):
+    def __init__(self, cfg, *, send, learned, log, changed=lambda: None, wall_ns=time.time_ns,
+                 relax=lambda: None):
         self.cfg = cfg
+        self.relax = relax  # tells the driver to let the servos go limp (an e-stop)
         self.wall_ns = wall_ns  # the wall clock (ns) of a retried realtime period
         self.send, self.learned, self.log, self.changed = send, learned, log, changed
         self.realtime = cfg.mode == 'realtime'
@@ -89,6 +95,12 @@ class LearnerLoop:
         self.label = ''
         self.command_sent_at = None
         self.step_log = None
+        self.joy = joy.JoyInput(cfg.joy)
+        # Held-to-run starts stopped: the robot moves only while the deadman is held.
+        self.estopped = cfg.joy_deadman
+        self.carrying = False
+        self.person = None  # while intervening: the person's target index per joint
+        self.person_joint = 0
         self.resume_note = self._load_checkpoint()
         if cfg.steps_csv:
             self.step_log = StepLog(cfg.steps_csv, self.ctl.step_count)
@@ -211,6 +223,83 @@ class LearnerLoop:
         self.waiting_since = t0
         self.lockstep_step(t0)
 
+    # -- a person's hand (control.joy) --------------------------------------------------
+    def joy_message(self, t0, axes, buttons):
+        """Take a Joy message received at wall time ``t0`` (s); act on its events."""
+        deadman = self.cfg.joy_deadman
+        for event in self.joy.update(t0, axes, buttons):
+            if event == joy.ESTOP and not deadman:
+                self._estop('e-stop button')
+            elif event == joy.RESUME and self.estopped and not deadman:
+                self._resume(t0, 'resume button')
+            elif event == joy.PAUSE:
+                self.ctl.learning = not self.ctl.learning
+                self.log.info('learning (joy)' if self.ctl.learning
+                              else 'paused: acting only (joy)')
+                self.changed()
+            elif event == joy.CARRY_BACK:
+                self._carry(not self.carrying)
+            elif event == joy.INTERVENE_ON:
+                ctl = self.ctl
+                self.person = ctl.action_indices(ctl.action) if ctl.action is not None \
+                    else [p // 2 for p in self.cfg.positions]
+                self.log.info(f'intervening: the d-pad drives {self._person_text()}')
+            elif event == joy.INTERVENE_OFF:
+                self.person = None
+                self.log.info(f'intervention over: {self.counters["human_steps"]} human '
+                              'steps so far')
+            elif event in (joy.JOINT_PREVIOUS, joy.JOINT_NEXT):
+                step = 1 if event == joy.JOINT_NEXT else -1
+                self.person_joint = (self.person_joint + step) % len(self.cfg.joints)
+                if self.person is not None:
+                    self.log.info(f'intervening: the d-pad drives {self._person_text()}')
+            elif event in (joy.TARGET_UP, joy.TARGET_DOWN) and self.person is not None:
+                j = self.person_joint
+                step = 1 if event == joy.TARGET_UP else -1
+                self.person[j] = min(max(self.person[j] + step, 0), self.cfg.positions[j] - 1)
+        if deadman and self.joy.deadman_held == self.estopped:
+            if self.estopped:
+                self._resume(t0, 'deadman held')
+            else:
+                self._estop('deadman released')
+
+    def _person_text(self):
+        j = self.person_joint
+        return (f'joint {self.cfg.joints[j]} (target {self.person[j]} of 0..'
+                f'{self.cfg.positions[j] - 1}; all targets {self.person})')
+
+    def _estop(self, reason):
+        """Stop at once: nothing more is sent until resumed; the driver is told to relax."""
+        self.estopped = True
+        self.counters.add('estops')
+        self.command_sent_at = None  # no re-send
+        self.ctl.interrupt()
+        self.relax()
+        how = 'hold the deadman button to run' if self.cfg.joy_deadman \
+            else 'press resume (Start) to go on'
+        self.log.warning(f'E-STOP ({reason}): no command leaves the learner, the servos are '
+                         f'told to relax; {how}')
+        self.changed()
+
+    def _resume(self, t0, reason):
+        self.estopped = False
+        self.ctl.interrupt()  # the robot may have been moved: no TD update across the stop
+        self.log.info(f'resumed ({reason}): fresh transition')
+        self.changed()
+        if not self.realtime:
+            self.lockstep_step(t0)  # the observation that waited
+
+    def _carry(self, on):
+        self.carrying = on
+        if on:
+            self.log.info('carrying back: the last command is held and no progress counts; '
+                          'press carry back again once the robot is down')
+        else:
+            self.counters.add('carry_backs')
+            self.ctl.interrupt()  # a new baseline: the move is no reward
+            self.log.info('carried back: a fresh transition from here')
+        self.changed()
+
     def stop(self, reason):
         """Stop on our own: nothing more is sent, the node exits with ``reason`` (one line)."""
         self.failure = reason
@@ -245,7 +334,7 @@ class LearnerLoop:
     # -- lockstep ------------------------------------------------------------------------
     def lockstep_step(self, t0):
         """Step on a complete new observation, if there is one and the loop is ready."""
-        if not self.ready:
+        if not self.ready or self.estopped:
             return  # the observation waits in the pairer (or comes again)
         obs = self.pairer.pop()
         if obs is None:
@@ -278,6 +367,9 @@ class LearnerLoop:
         k = self.period.due(t)
         if k is None:
             return
+        if self.estopped:
+            self.period.done(k)  # a stopped period: nothing is sent
+            return
         label = f'{PERIOD_PREFIX}{k}'
         state = self.watch_state(t0)
         obs = self.hold.sample(t) if state == OK else None
@@ -303,9 +395,16 @@ class LearnerLoop:
     def _step(self, angles, reading, t0, label):
         if self.pending_cfg is not None:
             self._apply_pending()
+        if self.carrying and self.command is not None:
+            self.label = label
+            self.send(self.command, label)  # held while carried: no step, no progress
+            self.command_sent_at = time.monotonic()
+            return
         ctl = self.ctl
         transfer_verdict = ctl.transfer.verdict if ctl.transfer is not None else None
-        command, reward, _ = ctl.act(reading, angles)
+        if self.person is not None:
+            self.counters.add('human_steps')
+        command, reward, _ = ctl.act(reading, angles, self.person)
         if ctl.transfer is not None and ctl.transfer.verdict != transfer_verdict:
             self._transfer_verdict(ctl.transfer)
         problem = ctl.progress.problem
@@ -383,6 +482,11 @@ class LearnerLoop:
     def watch(self, now, sim_time):
         """Run the wall-clock watch (every few tens of ms): watchdog, retries, re-sends."""
         state = self.watch_state(now)
+        if self.cfg.joy_deadman and not self.estopped and \
+                self.joy.stale(now, self.cfg.joy_timeout):
+            self._estop(f'no joy message for {self.cfg.joy_timeout:g} s (joy_deadman)')
+        if self.estopped:
+            return
         if (self.pose_source and self.waiting_since is not None and self.ready
                 and self.watchdog.last[self.progress_name] is not None
                 and now - self.waiting_since > self.cfg.resend_timeout / 2):
@@ -407,7 +511,11 @@ class LearnerLoop:
     def status(self):
         """Return the learner's :class:`~btac_ros.control.status.Status` for /diagnostics."""
         state = self.watchdog.state
-        if state == STALE:
+        if self.estopped:
+            level, message = 'WARN', 'e-stopped: no commands' + (
+                ' (hold the deadman button to run)' if self.cfg.joy_deadman
+                else ' (resume: Start)')
+        elif state == STALE:
             level, message = 'STALE', 'sensors stale: holding the last command'
         elif self._bad_transfer():
             failed = 'worse than chance' if self.ctl.transfer.verdict == pretrained.BAD \
@@ -422,7 +530,10 @@ class LearnerLoop:
             level, message = 'OK', 'waiting for sensors' if state != OK else 'learning' \
                 if self.ctl.learning else 'paused'
         recent = percentiles_ms(self.stats.interval[-1000:])
+        hand = 'e-stop' if self.estopped else 'carrying' if self.carrying else \
+            'intervening' if self.person is not None else ''
         values = {'state': state, 'learning': self.ctl.learning, 'step': self.ctl.step_count,
+                  'hand': hand,
                   'joints': len(self.cfg.joints), 'distance_m': f'{self.ctl.distance_m:.4f}',
                   'fresh_transitions': self.ctl.fresh_starts,
                   'limited_commands': self.ctl.safety.limited,
@@ -472,6 +583,8 @@ class LearnerLoop:
         streams = [JS] if self.counts_in_joint_states else [JS, self.progress_name]
         waits += [f'a message on {name}' for name in streams
                   if self.watchdog.last[name] is None]
+        if self.cfg.joy_deadman and self.estopped:
+            waits.append(f'the deadman button held on {self.cfg.joy_topic} (joy_deadman)')
         return waits
 
     def exit_line(self):

@@ -16,15 +16,17 @@ import subprocess
 STOP_WAIT = (5.0, 3.0)  # s to wait after SIGINT, then after SIGTERM, before SIGKILL
 
 
-def start(argv, env, log_path=None):
-    """Start ``argv`` in its own process group, output to ``log_path`` (None: inherited)."""
+def start(argv, env, log_path=None, stdin=subprocess.DEVNULL):
+    """Start ``argv`` in its own process group, output to ``log_path`` (None: inherited).
+
+    ``stdin``: none by default; None inherits this process's (the keyboard gamepad's keys).
+    """
     if log_path is None:
-        return subprocess.Popen(argv, env=env, stdin=subprocess.DEVNULL,
-                                start_new_session=True)
+        return subprocess.Popen(argv, env=env, stdin=stdin, start_new_session=True)
     log = open(log_path, 'w')
     try:
         return subprocess.Popen(argv, env=env, stdout=log, stderr=subprocess.STDOUT,
-                                stdin=subprocess.DEVNULL, start_new_session=True)
+                                stdin=stdin, start_new_session=True)
     finally:
         log.close()
 

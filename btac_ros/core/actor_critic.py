@@ -106,6 +106,20 @@ class ActorCritic:
         self._reset_traces()
         return self._act(idx, val)
 
+    def take(self, action):
+        """Replace the action just chosen by ``action`` (a person's): learn along its path.
+
+        Departure from the paper (its actions are always sampled from pi): the next
+        ``step``'s actor update, step (6), uses e_pi(t) = coef_j x(t) of ``action``'s path
+        (eq. 9: coef_j = y_j - f_j on the nodes the action's leaf passes; sec. 3.5 for the
+        softmax actor), so theta <- theta + alpha_pi delta e_pi makes ``action`` more likely
+        where delta > 0. The critic learns as always. The sampled action's draw still
+        happened, so the random stream does not depend on who acted.
+        """
+        if self._x is None:
+            raise RuntimeError('ActorCritic.take() called before start()')
+        self._elig = self.policy.eligibility_sparse(*self._x, int(action))
+
     def step(self, reward, x_next, terminated=False, truncated=False):
         """Learn from (r_t, s_{t+1}) and return a_{t+1}, or None when the episode ended.
 

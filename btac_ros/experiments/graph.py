@@ -20,6 +20,7 @@ import pathlib
 import random
 import shutil
 import signal
+import subprocess
 import sys
 import time
 
@@ -32,6 +33,7 @@ from btac_ros.experiments.args import fail
 from btac_ros.control.processes import start, stop
 
 BUS_LINK, COUNTER_LINK = 'servo_bus', 'wheel_counter'  # --bus: links to the ptys
+JOY_SOURCES = ('gamepad', 'keyboard')
 RUN_FILES = ('steps.csv', 'checkpoint.npz', 'summary.json', 'learning_curve.png', 'tracker.csv',
              'tracker.png', 'truth.csv', 'tracker_estimates.csv')
 # --progress: the learner's progress_source (btac_ros.control.progress).
@@ -81,6 +83,11 @@ def add_arguments(parser):
     parser.add_argument('--domain', type=domain_id, default=None, metavar='N',
                         help="ROS_DOMAIN_ID of the run (default: the environment's "
                              'ROS_DOMAIN_ID when set, else a random one of 1-90)')
+    parser.add_argument('--joy', choices=JOY_SOURCES, default=None,
+                        help="a hand on the robot (docs/hands_on.md): the gamepad node reads "
+                             "a 'gamepad' (evdev) or this terminal's keys ('keyboard'); the "
+                             'learner takes e-stop, pause, carry back and intervention from '
+                             'it')
     parser.add_argument('--checkpoint', metavar='FILE', default=None,
                         help='start the learner from this checkpoint (btac pretrain); it is '
                              'copied to <out>/checkpoint.npz, which the learner continues')
@@ -236,7 +243,7 @@ def plot_curve(path, step, distance_cm, title):
 
 def run_graph(robot, steps, seed, out, realtime=False, algorithm='btac', timeout=None,
               progress=True, domain_id=None, extra=(), params_file=None, net=None, bag=False,
-              on_step=None, source='wheel', variant=0, checkpoint=None, bus=None):
+              on_step=None, source='wheel', variant=0, checkpoint=None, bus=None, joy=None):
     """Run one graph; return (learner exit code, wall s). Children are always stopped.
 
     ``net``: a :class:`btac_ros.experiments.hosts.TwoHosts` (entered): the simulator runs
@@ -247,6 +254,8 @@ def run_graph(robot, steps, seed, out, realtime=False, algorithm='btac', timeout
     ``variant``: the simulated robot's variant; ``checkpoint``: a file the learner starts
     from (copied to ``<out>/checkpoint.npz``). ``bus``: 'feetech' or 'dynamixel': the
     simulator serves its robot as a servo bus and ``servo_driver`` drives it (realtime).
+    ``joy``: 'gamepad' or 'keyboard': the gamepad node beside the learner (the keyboard's
+    keys are this process's standard input).
     """
     realtime = realtime or bool(bus)
     out = pathlib.Path(out)
@@ -268,8 +277,13 @@ def run_graph(robot, steps, seed, out, realtime=False, algorithm='btac', timeout
         from tqdm import tqdm
         bar = tqdm(total=steps, unit='step', file=sys.stderr, desc=f'robot {robot}')
     t0 = time.monotonic()
-    recorder = sim = learner = tracker = driver = None
+    recorder = sim = learner = tracker = driver = pad = None
     try:
+        if joy is not None:
+            pad = start(launch([sys.executable, '-m', 'btac_ros.ros.gamepad_node', '--ros-args',
+                                '-p', f'keyboard:={str(joy == "keyboard").lower()}'],
+                               'learner'), env, out / 'gamepad.log',
+                        stdin=None if joy == 'keyboard' else subprocess.DEVNULL)
         if source == 'camera':
             tracker = start(launch(tracker_command(robot, seed, out), 'learner'), env,
                             out / 'tracker.log')
@@ -302,6 +316,9 @@ def run_graph(robot, steps, seed, out, realtime=False, algorithm='btac', timeout
             if sim.poll() is not None:
                 raise RuntimeError(f'the simulator exited with code {sim.returncode} '
                                    f'(see {out / "simulator.log"})')
+            if pad is not None and pad.poll() is not None:
+                raise RuntimeError(f'the gamepad node exited with code {pad.returncode}: '
+                                   f'{(out / "gamepad.log").read_text().strip()}')
             if driver is not None and driver.poll() is not None:
                 raise RuntimeError(f'servo_driver exited with code {driver.returncode} '
                                    f'(see {out / "driver.log"})')
@@ -317,7 +334,7 @@ def run_graph(robot, steps, seed, out, realtime=False, algorithm='btac', timeout
             bar.update(counter.poll() - bar.n)
     finally:
         # The recorder last, so that it has the graph's last messages.
-        for proc in (learner, driver, sim, tracker, recorder):
+        for proc in (learner, driver, sim, tracker, pad, recorder):
             if proc is not None:
                 stop(proc)
         if bar is not None:
@@ -411,6 +428,9 @@ def run(args):
         if problem:
             return fail('graph', f'--checkpoint: {problem}')
     domain = graph_domain(args.domain)
+    if args.joy == 'keyboard':
+        from btac_ros.drivers.gamepad import KEY_HELP
+        print(f'btac graph: {KEY_HELP}', file=sys.stderr)
     try:
         with hosts.network(args.hosts) as net:
             code, wall = run_graph(args.robot, args.steps, args.seed, args.out, args.realtime,
@@ -418,7 +438,7 @@ def run(args):
                                    domain_id=domain,
                                    params_file=args.params_file, net=net, bag=args.bag,
                                    source=args.progress, variant=args.variant_seed,
-                                   checkpoint=args.checkpoint, bus=args.bus)
+                                   checkpoint=args.checkpoint, bus=args.bus, joy=args.joy)
     except (RuntimeError, TimeoutError, OSError) as exc:
         return fail('graph', str(exc))
     out = pathlib.Path(args.out)

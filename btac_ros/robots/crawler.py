@@ -136,6 +136,7 @@ class CrawlerSim:
         self._lag_steps = int(round(self.variant.lag * self.physics_hz))
         self._pending = None  # targets still inside the servo lag, and the steps left
         self._lag_left = 0
+        self.limp = False  # relaxed (an e-stop) until the next set_targets
         self.wheel = MeasuringWheel()
         self._rng = np.random.default_rng(seed)
         self.gui = bool(gui)
@@ -264,6 +265,7 @@ class CrawlerSim:
         cid, body = self._cid, self._body
         start = self.index_angles(self._index)
         self._pending = None
+        self.limp = False
         for j, q in zip(self._joints, start + self._offsets):
             pb.resetJointState(body, j, q, 0.0, physicsClientId=cid)
         # Lift the body until its lowest point is 1 mm above the floor, then let it settle.
@@ -294,6 +296,7 @@ class CrawlerSim:
             raise ValueError(f'angles_rad {a} outside the joint limits '
                              f'[{self.servo.low}, {self.servo.high}]')
         targets = tuple(min(max(x, lo), hi) for x, lo, hi in zip(q, low, high))
+        self.limp = False
         if self._lag_steps:
             self._pending, self._lag_left = targets, self._lag_steps
         else:
@@ -320,6 +323,13 @@ class CrawlerSim:
             if self._wall0 is None:
                 self._wall0 = time.monotonic() - self.sim_time
             time.sleep(max(0.0, self._wall0 + self.sim_time - time.monotonic()))
+
+    def relax(self):
+        """Let the servos go limp (an e-stop): no motor holds a joint until ``set_targets``."""
+        self.limp = True
+        for j in self._joints:
+            pb.setJointMotorControl2(self._body, j, pb.VELOCITY_CONTROL, force=0,
+                                     physicsClientId=self._cid)
 
     def step_period(self, angles_rad):
         """Command ``angles_rad`` and run one control period; return the wheel's count."""
@@ -422,6 +432,8 @@ class CrawlerSim:
         # setTimeStep), here chunk / physics_hz: dividing by the chunk keeps the cap at
         # max_torque / physics_hz, i.e. the torque limit at max_torque (tested against one
         # stepSimulation per physics step).
+        if self.limp:
+            return  # relaxed: the next set_targets takes the motors back
         force = self.servo.max_torque / self._chunk
         targets = self._targets if self.variant.identity else \
             np.add(self._targets, self._offsets).tolist()

@@ -8,8 +8,10 @@ with sensor-data QoS; publishes
 per step ``~/reward`` (std_msgs/Float64, clipped pulses) and ``~/distance`` (std_msgs/Float64,
 metres since the start, from the encoder), and ``/diagnostics``. Services
 ``~/save_checkpoint`` (std_srvs/Trigger) and ``~/set_learning`` (std_srvs/SetBool: false
-pauses learning, the policy still acts; true resumes). Names and QoS:
-:mod:`btac_ros.control.contract`.
+pauses learning, the policy still acts; true resumes). With ``joy_topic`` (default ``joy``)
+it takes a person's gamepad (sensor_msgs/Joy, :mod:`btac_ros.control.joy`): e-stop, pause,
+carry back, intervention; on an e-stop it calls the driver's ``~/relax`` (``servo_driver``'s
+or the simulator's, whichever answers). Names and QoS: :mod:`btac_ros.control.contract`.
 
 This node only decodes messages and keeps the timers; every decision (which period, which
 observation, holds, re-sends, live parameters) is :class:`btac_ros.control.learner_loop.
@@ -58,7 +60,7 @@ class LearnerNode:
         self.pub_reward = node.create_publisher(Float64, c.REWARD.name, DEFAULT_QOS)
         self.pub_distance = node.create_publisher(Float64, c.DISTANCE.name, DEFAULT_QOS)
         self.loop = LearnerLoop(cfg, send=self._send, learned=self._learned,
-                                log=self.log, changed=self._changed)
+                                log=self.log, changed=self._changed, relax=self._relax)
         if self.loop.resume_note:
             self.log.info(self.loop.resume_note)
         self.diagnostics = DiagnosticsPublisher(node, NAME, self.loop.status)
@@ -75,6 +77,12 @@ class LearnerNode:
             self.sub_progress = node.create_subscription(
                 Odometry if odometry else PoseStamped, cfg.progress_topic_name,
                 self._on_odometry if odometry else self._on_pose, SENSOR_QOS)
+        self.relax_clients = [node.create_client(Trigger, name) for name in c.RELAX_SERVICES]
+        self._relax_request = Trigger.Request()
+        if cfg.joy_topic:
+            from sensor_msgs.msg import Joy
+            self.sub_joy = node.create_subscription(Joy, cfg.joy_topic, self._on_joy,
+                                                    RELIABLE_QOS)
         node.create_service(Trigger, c.SAVE_CHECKPOINT, self._srv_save)
         node.create_service(SetBool, c.SET_LEARNING, self._srv_set_learning)
         node.add_on_set_parameters_callback(self._on_set_parameters)
@@ -123,6 +131,15 @@ class LearnerNode:
     def _changed(self):
         self.diagnostics.publish()
 
+    def _relax(self):
+        """Ask every driver relax service that is there to let the servos go limp."""
+        ready = [cl for cl in self.relax_clients if cl.service_is_ready()]
+        for client in ready:
+            client.call_async(self._relax_request)
+        if not ready:
+            self.log.warning(f'e-stop: no driver offers {" or ".join(c.RELAX_SERVICES)}; '
+                             'the commands stopped, the servos hold their last target')
+
     # -- services and parameters ---------------------------------------------------------
     def _srv_save(self, request, response):
         response.success, response.message = self.loop.save()
@@ -155,6 +172,9 @@ class LearnerNode:
             # (the simulator stops publishing wheel_encoder when nobody subscribes).
             self.node.destroy_subscription(self.sub_enc)
             self.sub_enc = None
+
+    def _on_joy(self, msg):
+        self.loop.joy_message(time.monotonic(), msg.axes, msg.buttons)
 
     def _on_encoder(self, msg):
         self.loop.encoder(time.monotonic(), int(msg.data), self.sim_time)

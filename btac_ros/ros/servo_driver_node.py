@@ -36,6 +36,7 @@ class ServoDriverNode:
         from rclpy.clock import Clock, ClockType
         from sensor_msgs.msg import JointState
         from std_msgs.msg import Float64MultiArray, Int32
+        from std_srvs.srv import Trigger
         from btac_ros.ros.diagnostics import DiagnosticsPublisher
         from btac_ros.ros.qos import RELIABLE_QOS, SENSOR_QOS
 
@@ -70,6 +71,7 @@ class ServoDriverNode:
         self.diagnostics = DiagnosticsPublisher(node, NAME, self.status)
         node.create_subscription(Float64MultiArray, c.COMMANDS.name, self._on_command,
                                  RELIABLE_QOS)
+        node.create_service(Trigger, c.RELAX, self._srv_relax)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         node.create_timer(1.0 / cfg.publish_rate, self._on_tick, clock=steady)
         if cfg.bus:
@@ -90,6 +92,14 @@ class ServoDriverNode:
             self.log.warning(f'command {problem}: {len(msg.data)} values '
                              f'{"clamped into the range" if problem == "clamped" else "ignored"}',
                              throttle_duration_sec=THROTTLE)
+
+    def _srv_relax(self, request, response):
+        """Relax (an e-stop): torque off on a bus, PWM full off on a board, until a command."""
+        self.servos.relax()
+        self.log.warning('relaxed on request: servos limp until the next command')
+        self.diagnostics.publish()
+        response.success, response.message = True, 'servos limp until the next command'
+        return response
 
     def _on_tick(self):
         if self.servos.check_timeout(time.monotonic()):

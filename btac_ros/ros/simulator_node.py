@@ -30,7 +30,7 @@ NAME = c.SIMULATOR_NODE
 THROTTLE = 5.0
 CPU_EVERY = 64  # steps between readings of the process CPU time
 COUNTERS = (inputs.WRONG_LENGTH, inputs.NON_FINITE, inputs.OUT_OF_LIMITS, 'ignored_commands',
-            'republished', 'resets')
+            'republished', 'resets', 'relaxes')
 
 
 class SimulatorNode:
@@ -78,7 +78,9 @@ class SimulatorNode:
             self.pub_odom = node.create_publisher(Odometry, c.ODOM.name, RELIABLE_QOS)
             self.sub_cmd = node.create_subscription(Float64MultiArray, c.COMMANDS.name,
                                                     self._on_command, RELIABLE_QOS)
-        node.create_service(Trigger, c.RESET, self._srv_reset)
+            # On a bus, servo_driver owns the robot's endpoints and services.
+            node.create_service(Trigger, c.RESET, self._srv_reset)
+            node.create_service(Trigger, c.RELAX, self._srv_relax)
         self.start_index = cfg.start_index
         self.camera = self.bus = None
         if cfg.bus:
@@ -224,6 +226,13 @@ class SimulatorNode:
         self._publish()
         response.success = True
         response.message = 'reset: simulated time and encoder at zero'
+        return response
+
+    def _srv_relax(self, request, response):
+        self.sim.relax()
+        self.counters.add('relaxes')
+        self.log.warning('relaxed: the motors are limp until the next command')
+        response.success, response.message = True, 'motors limp until the next command'
         return response
 
     def status(self):

@@ -60,11 +60,17 @@ setup(
         # Serial-bus servos (btac_ros.drivers.servo_bus): the vendors' own SDKs, Robotis
         # dynamixel-sdk (protocol 2.0) and Feetech's scservo_sdk (the one LeRobot uses).
         'servos': ['dynamixel-sdk>=4.1,<5', 'feetech-servo-sdk>=1.0,<2'],
+        # The live view (btac view, btac_ros.view): Rerun's SDK, whose wheel bundles the web
+        # viewer (offline) and loads URDFs; open source, no sign-in, unlike Foxglove's app.
+        'view': ['rerun-sdk>=0.47,<0.48'],
         'test': [
             'dynamixel-sdk>=4.1,<5',
             'feetech-servo-sdk>=1.0,<2',
             'pytest>=8,<10',
             'pytest-timeout>=2.3,<3',
+            'rerun-sdk>=0.47,<0.48',
+            # The browser test drives the system Chromium (Debian's package) through it.
+            'playwright>=1.40,<2',
             'ruff==0.17.7',
             # Checks the layer contracts in setup.cfg (test/test_lint.py).
             'import-linter>=2.1,<3',
@@ -86,6 +92,7 @@ setup(
             'recorder = btac_ros.ros.recorder_node:main',
             'marker_tracker = btac_ros.ros.marker_tracker_node:main',
             'gamepad = btac_ros.ros.gamepad_node:main',
+            'viewer = btac_ros.ros.viewer_node:main',
             'btac = btac_ros.cli:main',
         ],
     },

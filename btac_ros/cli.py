@@ -22,6 +22,7 @@ COMMANDS = {
     'servos': ('btac_ros.experiments.servos_cli',
                'Scan and calibrate Feetech or Dynamixel serial-bus servos.'),
     'plot': ('btac_ros.experiments.bag_plot', 'Learning curve and reward histogram of a bag.'),
+    'view': ('btac_ros.experiments.view_cli', 'Watch a graph (or a bag) live in Rerun.'),
 }
 
 

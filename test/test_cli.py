@@ -18,18 +18,19 @@ def test_unknown_command_is_one_line_exit_2():
 def test_help_lists_commands():
     result = run_btac('--help')
     assert result.returncode == 0
-    for name in ('puddle', 'robot', 'graph', 'check-driver'):
+    from btac_ros.cli import COMMANDS
+    for name in COMMANDS:
         assert name in result.stdout
 
 
 def test_help_works_under_python_OO():
     """``python -OO`` drops docstrings: every --help must be built from plain strings."""
     runs = [['-m', 'btac_ros.cli', '--help']]
-    runs += [['-m', 'btac_ros.cli', name, '--help']
-             for name in ('puddle', 'robot', 'sweep', 'graph', 'check-driver', 'record', 'plot')]
+    from btac_ros.cli import COMMANDS
+    runs += [['-m', 'btac_ros.cli', name, '--help'] for name in COMMANDS]
     runs += [['-m', f'btac_ros.ros.{node}', '--help']
              for node in ('learner_node', 'simulator_node', 'servo_driver_node', 'recorder_node',
-                          'marker_tracker_node', 'gamepad_node')]
+                          'marker_tracker_node', 'gamepad_node', 'viewer_node')]
     for argv in runs:
         result = subprocess.run([sys.executable, '-OO', *argv], capture_output=True,
                                 text=True, timeout=60)

@@ -18,7 +18,8 @@ import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 BIN = pathlib.Path(sys.executable).parent
-NODES = ('learner', 'simulator', 'servo_driver', 'recorder', 'marker_tracker')
+NODES = ('learner', 'simulator', 'servo_driver', 'recorder', 'marker_tracker', 'gamepad',
+         'viewer')
 SHELL_LANGS = ('', 'sh', 'bash', 'shell', 'console')
 WRAPPERS = ('sudo', 'env', 'time', 'exec')
 

@@ -101,6 +101,27 @@ def test_graph_honours_a_set_ros_domain_id(tmp_path, capsys, monkeypatch):
     assert f'ROS domain {other}' in capsys.readouterr().out.splitlines()[0]
 
 
+def test_sigterm_stops_the_run_and_every_node(tmp_path):
+    import subprocess
+    import sys
+    out = tmp_path / 'run'
+    proc = subprocess.Popen([sys.executable, '-m', 'btac_ros.cli', 'graph', '--realtime',
+                             '--steps', '100000', '--no-progress', '--out', str(out),
+                             '--domain', str(fresh_domain())], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    try:
+        wait_for(lambda: (out / 'steps.csv').exists()
+                 and len((out / 'steps.csv').read_text().splitlines()) > 3, 60, None,
+                 'steps')
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    left = subprocess.run(['pgrep', '-f', str(out)], capture_output=True, text=True).stdout
+    assert proc.returncode != 0 and left == '', left
+
+
 def test_graph_checks_its_params_file_before_starting_anything(tmp_path, capsys):
     path = tmp_path / 'typo.yaml'
     path.write_text('learner:\n  ros__parameters:\n    joint_lo: [-0.3, -0.3]\n')

@@ -5,10 +5,10 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PYTHON:-python3}
-extras=test,cluster
+extras=test,cluster,view
 venv_flags=(--system-site-packages)
 if ! "$PY" -c 'import rclpy' >/dev/null 2>&1; then
-  extras=ros,test,cluster
+  extras=ros,test,cluster,view
   venv_flags=()
 fi
 [ -x .venv/bin/python ] || "$PY" -m venv "${venv_flags[@]}" .venv
@@ -25,3 +25,14 @@ else
 fi
 .venv/bin/python -c 'import btac_ros, numpy, pybullet, rclpy' 2>/dev/null \
   || { echo "setup failed: btac_ros or a dependency does not import" >&2; exit 1; }
+# Rerun's usage statistics off: the live view and the tests send nothing out.
+.venv/bin/python -m rerun analytics disable >/dev/null 2>&1
+# The browser test renders the live view in Debian's Chromium (docs/live_view.md).
+if ! command -v chromium >/dev/null 2>&1; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium \
+      >/dev/null
+  else
+    echo "setup: no chromium here; the browser test needs it: sudo apt-get install chromium" >&2
+  fi
+fi

@@ -29,6 +29,11 @@ RELIABLE = Qos('reliable', reliable=True, depth=10)
 CLOCK_READER = Qos('clock reader', reliable=False, depth=10)
 # /diagnostics and the learner's per-step values: the ROS default profile.
 DEFAULT = Qos('default', reliable=True, depth=10)
+# What only a viewer reads: best effort, so it never holds up the learner.
+BEST_EFFORT = Qos('best effort', reliable=False, depth=10)
+# The viewer's reader: best effort (the learner never waits for it), deep enough to take a
+# lockstep burst while it logs.
+VIEWER_READER = Qos('viewer reader', reliable=False, depth=1000)
 
 
 @dataclass(frozen=True)
@@ -54,6 +59,8 @@ CLOCK = Topic('/clock', 'rosgraph_msgs/msg/Clock', CLOCK_READER)
 DIAGNOSTICS = Topic('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray', DEFAULT)
 REWARD = Topic('~/reward', 'std_msgs/msg/Float64', DEFAULT)         # the learner's, per step
 DISTANCE = Topic('~/distance', 'std_msgs/msg/Float64', DEFAULT)     # metres since the start
+# One learning step for a viewer (control.step_message): labelled Float64MultiArray.
+LEARNER_STEP = Topic('~/step', 'std_msgs/msg/Float64MultiArray', BEST_EFFORT)
 # Progress without a measuring wheel (control.progress): odometry or a pose, stamped.
 ODOM = Topic('odom', 'nav_msgs/msg/Odometry', SENSOR)
 POSE = Topic('pose', 'geometry_msgs/msg/PoseStamped', SENSOR)
@@ -84,9 +91,28 @@ SIMULATOR_NODE = 'simulator'
 SERVO_DRIVER_NODE = 'servo_driver'
 RECORDER_NODE = 'recorder'
 GAMEPAD_NODE = 'gamepad'
+VIEWER_NODE = 'viewer'
 NODES = (LEARNER_NODE, SIMULATOR_NODE, SERVO_DRIVER_NODE, TRACKER_NODE, RECORDER_NODE,
-         GAMEPAD_NODE)
+         GAMEPAD_NODE, VIEWER_NODE)
 """The package's nodes: the sections a parameters file may hold (control.params_file)."""
+
+def resolve(topic, namespace='', node=LEARNER_NODE):
+    """Return the absolute name of ``topic`` in ``namespace`` (``~/`` names: ``node``'s)."""
+    name = topic.absolute(node)
+    ns = namespace.strip('/')
+    return name if topic.name.startswith('/') or not ns else f'/{ns}{name}'
+
+
+# What the viewer reads (btac_ros.view), and which of its views each one feeds.
+VIEWER_TOPICS = ((JOINT_STATES, 'measured_joints'), (COMMANDS, 'commands'),
+                 (LEARNER_STEP, 'learner_step'), (ODOM, 'odometry'), (POSE, 'tracked_pose'),
+                 (CAMERA_IMAGE, 'image'), (DIAGNOSTICS, 'statuses'))
+
+
+def viewer_topics(namespace=''):
+    """Return [(absolute topic, message type, view method)] of the viewer in ``namespace``."""
+    return [(resolve(t, namespace), t.type, method) for t, method in VIEWER_TOPICS]
+
 
 # The drivers' relax services the learner calls on an e-stop (relative: in its namespace).
 RELAX_SERVICES = tuple(f'{node}/{RELAX_NAME}' for node in (SERVO_DRIVER_NODE, SIMULATOR_NODE))

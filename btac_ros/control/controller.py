@@ -56,6 +56,7 @@ class LearningController:
         self.fresh_starts = 0
         self.command = None
         self.action = None  # the flat index of the last executed action
+        self.x = self.measured = None
         self.in_transition = False
         self.pretrained = None  # the btac pretrain record of a loaded pretrained checkpoint
         self.transfer = None  # its TransferCheck, while it runs
@@ -94,6 +95,32 @@ class LearningController:
                 self._features[u] = x
         return x
 
+    def step_report(self):
+        """Return the last step's TD error, V(s_{t+1}), target indices and per-joint policy.
+
+        ``policy[j]``: how sure the policy was of joint j's target, pi(a) normalised over
+        joint j's targets with the other joints' kept (all of pi from a dense policy; on a
+        sparse store's independent per-joint trees, that tree's path probability).
+        """
+        agent, (idx, val) = self.agent, self.x
+        chosen = self.action_indices(self.action)
+        policy = agent.policy
+        n = len(self.positions)
+        if getattr(policy, 'store', None) is None:
+            probs = policy.probs_sparse(idx, val).reshape(self.positions)
+            p = [float(probs[tuple(chosen)] / probs[tuple(chosen[:j]) + (slice(None),)
+                                                   + tuple(chosen[j + 1:])].sum())
+                 for j in range(n)]
+        elif self.cfg.tree_layout == 'factored':
+            rows, coef = agent.eligibility  # node ids k * N + d: joint d's tree
+            taken = 1.0 - np.abs(coef)
+            p = [float(np.prod(taken[rows % n == j])) for j in range(n)]
+        else:
+            p = [float('nan')] * n  # a single sparse tree over all joints: not split by joint
+        return {'td_error': agent.delta, 'value': agent.critic.value_sparse(idx, val),
+                'action': chosen, 'policy': p, 'measured': [float(a) for a in self.measured],
+                'commanded': self.command.tolist()}
+
     def action_indices(self, action):
         """Return the target index of each joint of flat row-major ``action``."""
         return [int(i) for i in np.unravel_index(int(action), self.positions)]
@@ -118,6 +145,8 @@ class LearningController:
         source = self.command if self.cfg.state == 'commanded' and self.command is not None \
             else measured
         idx, val = self.features(source)
+        self.x = (idx, val)  # the new state's features (the step report's V(s))
+        self.measured = measured
         reward = None
         if self.in_transition and units is not None:
             reward = reward_of(self.progress, units, self.cfg.reward_min, self.cfg.reward_max)

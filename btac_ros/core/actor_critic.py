@@ -106,6 +106,11 @@ class ActorCritic:
         self._reset_traces()
         return self._act(idx, val)
 
+    @property
+    def eligibility(self):
+        """Return (rows, coef) of the action just chosen: e_pi(t) = coef_j x(t) (eq. 9)."""
+        return self._elig
+
     def take(self, action):
         """Replace the action just chosen by ``action`` (a person's): learn along its path.
 

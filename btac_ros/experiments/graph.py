@@ -22,12 +22,14 @@ import shutil
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 import numpy as np
 
 from btac_ros.control import progress
-from btac_ros.control.contract import LEARNER_NODE
+from btac_ros.control.bag import DEFAULT_TOPICS
+from btac_ros.control.contract import LEARNER_NODE, LEARNER_STEP
 from btac_ros.experiments import record
 from btac_ros.experiments.args import fail
 from btac_ros.control.processes import start, stop
@@ -88,6 +90,11 @@ def add_arguments(parser):
                              "a 'gamepad' (evdev) or this terminal's keys ('keyboard'); the "
                              'learner takes e-stop, pause, carry back and intervention from '
                              'it')
+    parser.add_argument('--view', action='store_true',
+                        help='watch it live: the viewer node serves the web viewer on a free '
+                             'port of 127.0.0.1 and the URL is printed (docs/live_view.md)')
+    parser.add_argument('--view-rrd', metavar='FILE', default=None,
+                        help='the viewer node writes the run as a Rerun recording to FILE')
     parser.add_argument('--checkpoint', metavar='FILE', default=None,
                         help='start the learner from this checkpoint (btac pretrain); it is '
                              'copied to <out>/checkpoint.npz, which the learner continues')
@@ -188,6 +195,22 @@ def wait_links(out, sim, timeout=30.0):
         time.sleep(0.05)
 
 
+def wait_viewer(proc, log, timeout=60.0):
+    """Wait until the viewer node subscribes; print its web viewer's URL if it serves one."""
+    end = time.monotonic() + timeout
+    while True:
+        text = log.read_text() if log.exists() else ''
+        if 'viewing ' in text:
+            for line in text.splitlines():
+                if line.startswith('live view: '):
+                    print(f'btac graph: {line}', flush=True)
+            return
+        if proc.poll() is not None or time.monotonic() > end:
+            raise RuntimeError(f'the viewer did not start (see {log}): '
+                               f'{text.strip().splitlines()[-1] if text.strip() else ""}')
+        time.sleep(0.1)
+
+
 def tracker_command(robot, seed, out):
     """Return the marker tracker's argv for the simulator's camera (marker height measured)."""
     from btac_ros.robots.camera import marker_height
@@ -243,7 +266,8 @@ def plot_curve(path, step, distance_cm, title):
 
 def run_graph(robot, steps, seed, out, realtime=False, algorithm='btac', timeout=None,
               progress=True, domain_id=None, extra=(), params_file=None, net=None, bag=False,
-              on_step=None, source='wheel', variant=0, checkpoint=None, bus=None, joy=None):
+              on_step=None, source='wheel', variant=0, checkpoint=None, bus=None, joy=None,
+              view=()):
     """Run one graph; return (learner exit code, wall s). Children are always stopped.
 
     ``net``: a :class:`btac_ros.experiments.hosts.TwoHosts` (entered): the simulator runs
@@ -255,7 +279,8 @@ def run_graph(robot, steps, seed, out, realtime=False, algorithm='btac', timeout
     from (copied to ``<out>/checkpoint.npz``). ``bus``: 'feetech' or 'dynamixel': the
     simulator serves its robot as a servo bus and ``servo_driver`` drives it (realtime).
     ``joy``: 'gamepad' or 'keyboard': the gamepad node beside the learner (the keyboard's
-    keys are this process's standard input).
+    keys are this process's standard input). ``view``: the viewer node's options
+    (``--web-port N``, ``--rrd FILE``): it starts first.
     """
     realtime = realtime or bool(bus)
     out = pathlib.Path(out)
@@ -277,8 +302,17 @@ def run_graph(robot, steps, seed, out, realtime=False, algorithm='btac', timeout
         from tqdm import tqdm
         bar = tqdm(total=steps, unit='step', file=sys.stderr, desc=f'robot {robot}')
     t0 = time.monotonic()
-    recorder = sim = learner = tracker = driver = pad = None
+    recorder = sim = learner = tracker = driver = pad = viewer = None
+    # SIGTERM ends the run as Ctrl-C does: through the finally below, which stops the nodes
+    # (each runs in a session of its own, so nothing else would).
+    main = threading.current_thread() is threading.main_thread()
+    old_term = signal.signal(signal.SIGTERM, lambda signum, frame: sys.exit(128 + signum)) \
+        if main else None
     try:
+        if view:
+            viewer = start(launch([sys.executable, '-m', 'btac_ros.ros.viewer_node', '--robot',
+                                   robot, *view], 'learner'), env, out / 'viewer.log')
+            wait_viewer(viewer, out / 'viewer.log')
         if joy is not None:
             pad = start(launch([sys.executable, '-m', 'btac_ros.ros.gamepad_node', '--ros-args',
                                 '-p', f'keyboard:={str(joy == "keyboard").lower()}'],
@@ -288,8 +322,9 @@ def run_graph(robot, steps, seed, out, realtime=False, algorithm='btac', timeout
             tracker = start(launch(tracker_command(robot, seed, out), 'learner'), env,
                             out / 'tracker.log')
         if bag:
-            recorder, status = record.start_recorder(out / 'bag', env, out / 'recorder.log',
-                                                     launch)
+            recorder, status = record.start_recorder(
+                out / 'bag', env, out / 'recorder.log', launch,
+                topics=(*DEFAULT_TOPICS, LEARNER_STEP.absolute()) if view else ())
         if recorder is None:
             sim = start(launch(sim_argv, 'robot'), env, out / 'simulator.log')
             if bus:
@@ -316,6 +351,9 @@ def run_graph(robot, steps, seed, out, realtime=False, algorithm='btac', timeout
             if sim.poll() is not None:
                 raise RuntimeError(f'the simulator exited with code {sim.returncode} '
                                    f'(see {out / "simulator.log"})')
+            if viewer is not None and viewer.poll() is not None:
+                raise RuntimeError(f'the viewer exited with code {viewer.returncode} (see '
+                                   f'{out / "viewer.log"})')
             if pad is not None and pad.poll() is not None:
                 raise RuntimeError(f'the gamepad node exited with code {pad.returncode}: '
                                    f'{(out / "gamepad.log").read_text().strip()}')
@@ -334,9 +372,11 @@ def run_graph(robot, steps, seed, out, realtime=False, algorithm='btac', timeout
             bar.update(counter.poll() - bar.n)
     finally:
         # The recorder last, so that it has the graph's last messages.
-        for proc in (learner, driver, sim, tracker, pad, recorder):
+        for proc in (learner, driver, sim, tracker, pad, recorder, viewer):
             if proc is not None:
                 stop(proc)
+        if main:
+            signal.signal(signal.SIGTERM, old_term)
         if bar is not None:
             bar.close()
     return learner.returncode, time.monotonic() - t0
@@ -410,6 +450,17 @@ def summarize(out, robot, algorithm, wall_s, domain_id):
     return '\n'.join(lines)
 
 
+def view_options(args):
+    """Return the viewer node's options of ``--view`` / ``--view-rrd`` (empty: no viewer)."""
+    options = []
+    if args.view:
+        from btac_ros.view.session import free_port
+        options += ['--web-port', str(free_port())]
+    if args.view_rrd:
+        options += ['--rrd', str(pathlib.Path(args.view_rrd).resolve())]
+    return tuple(options)
+
+
 def run(args):
     from btac_ros.experiments import hosts
     if args.bus and (args.bag or args.progress != 'wheel'):
@@ -438,7 +489,8 @@ def run(args):
                                    domain_id=domain,
                                    params_file=args.params_file, net=net, bag=args.bag,
                                    source=args.progress, variant=args.variant_seed,
-                                   checkpoint=args.checkpoint, bus=args.bus, joy=args.joy)
+                                   checkpoint=args.checkpoint, bus=args.bus, joy=args.joy,
+                                   view=view_options(args))
     except (RuntimeError, TimeoutError, OSError) as exc:
         return fail('graph', str(exc))
     out = pathlib.Path(args.out)
@@ -450,9 +502,9 @@ def run(args):
     print(summarize(out, args.robot, args.algorithm, wall, domain))
     if args.progress == 'camera':
         errors = tracker_table(out)
-        plot_track(out / 'tracker.png', out / 'tracker.csv',
-                   f'robot {args.robot}: the marker tracker and the true path')
-        if len(errors):
+        if len(errors):  # none when no estimate's stamp met a true pose's
+            plot_track(out / 'tracker.png', out / 'tracker.csv',
+                       f'robot {args.robot}: the marker tracker and the true path')
             print(f'  tracking: {len(errors)} observations, error median '
                   f'{np.median(errors) * 1e3:.1f} mm, p95 {np.percentile(errors, 95) * 1e3:.1f} '
                   f'mm; {out / "tracker.csv"}, {out / "tracker.png"}')

@@ -28,6 +28,7 @@ from btac_ros.control.learner_config import LEARNER_PARAMS, LearnerConfig
 from btac_ros.control.learner_loop import LearnerLoop
 from btac_ros.control.lockstep import stamp_ns
 from btac_ros.control import progress
+from btac_ros.view import step_message
 from btac_ros.control.progress import Pose, yaw_of
 
 NAME = c.LEARNER_NODE
@@ -45,7 +46,8 @@ class LearnerNode:
         from std_msgs.msg import Float64, Float64MultiArray, Int32, MultiArrayDimension
         from std_srvs.srv import SetBool, Trigger
         from btac_ros.ros.diagnostics import DiagnosticsPublisher
-        from btac_ros.ros.qos import CLOCK_QOS, DEFAULT_QOS, RELIABLE_QOS, SENSOR_QOS
+        from btac_ros.ros.qos import BEST_EFFORT_QOS, CLOCK_QOS, DEFAULT_QOS, RELIABLE_QOS, \
+            SENSOR_QOS
 
         self.node, self.cfg = node, cfg
         self.log = node.get_logger()
@@ -59,6 +61,11 @@ class LearnerNode:
         self.pub_cmd = node.create_publisher(Float64MultiArray, c.COMMANDS.name, RELIABLE_QOS)
         self.pub_reward = node.create_publisher(Float64, c.REWARD.name, DEFAULT_QOS)
         self.pub_distance = node.create_publisher(Float64, c.DISTANCE.name, DEFAULT_QOS)
+        self.pub_step = node.create_publisher(Float64MultiArray, c.LEARNER_STEP.name,
+                                              BEST_EFFORT_QOS)
+        self._step_msg = Float64MultiArray()
+        self._step_msg.layout.dim = [MultiArrayDimension(label=label, size=size, stride=size)
+                                     for label, size in step_message.layout(len(cfg.joints))]
         self.loop = LearnerLoop(cfg, send=self._send, learned=self._learned,
                                 log=self.log, changed=self._changed, relax=self._relax)
         if self.loop.resume_note:
@@ -115,6 +122,12 @@ class LearnerNode:
         if self.pub_distance.get_subscription_count():
             self._distance_msg.data = distance
             self.pub_distance.publish(self._distance_msg)
+        if self.pub_step.get_subscription_count():
+            ctl = self.loop.ctl
+            values = {'step': ctl.step_count, 'reward': reward, 'distance_cm': 100 * distance,
+                      **ctl.step_report()}
+            self._step_msg.data = step_message.pack(values, len(self.cfg.joints))
+            self.pub_step.publish(self._step_msg)
         if self.loop.done:
             self._finish()
 

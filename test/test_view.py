@@ -191,3 +191,13 @@ def test_a_driver_without_a_learner_is_viewed_from_its_joint_states(tmp_path):
     measured = [r['Scalars:scalars'][0] for r in rows[paths.measured('joint1')]
                 if r.get('Scalars:scalars')]
     assert len(measured) > 10 and set(measured) == {0.25}
+
+
+def test_the_viewer_refuses_a_parameters_file_it_has_no_parameters_for(tmp_path):
+    path = tmp_path / 'viewer.yaml'
+    path.write_text('viewer:\n  ros__parameters:\n    robot: c\n')
+    run = subprocess.run([sys.executable, '-m', 'btac_ros.ros.viewer_node', '--rrd',
+                          str(tmp_path / 'v.rrd'), '--ros-args', '--params-file', str(path)],
+                         capture_output=True, text=True, timeout=60)
+    assert run.returncode == 2 and run.stderr.strip().splitlines() == [
+        f"viewer: {path}: 'robot' is not a viewer parameter"]

@@ -5,6 +5,7 @@ With ``--bag`` it replays the bag here (no ROS); otherwise it runs the ``viewer`
 """
 import subprocess
 import sys
+import time
 
 from btac_ros.control.contract import viewer_topics
 from btac_ros.experiments.args import fail
@@ -37,10 +38,10 @@ def run(args) -> int:
         view.close()
         print(f'btac view: replayed {n} messages of {args.bag}')
         if args.web_port is not None:
-            print('btac view: serving until Ctrl-C')
+            print('btac view: serving until Ctrl-C', flush=True)
             try:
                 while True:
-                    subprocess.run(['sleep', '3600'], check=False)
+                    time.sleep(3600)
             except KeyboardInterrupt:
                 pass
         return 0
@@ -48,8 +49,9 @@ def run(args) -> int:
         session.check_options(args)
     except session.ViewError as exc:
         return fail('view', str(exc))
-    try:
-        return subprocess.run([sys.executable, '-m', NODE, *node_options(args)],
-                              check=False).returncode
-    except KeyboardInterrupt:
-        return 0
+    node = subprocess.Popen([sys.executable, '-m', NODE, *node_options(args)])
+    while True:
+        try:
+            return node.wait()
+        except KeyboardInterrupt:
+            continue  # the node got the Ctrl-C too: it closes its recording, then exits

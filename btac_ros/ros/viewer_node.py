@@ -11,6 +11,7 @@ import sys
 import time
 
 from btac_ros.control import contract as c
+from btac_ros.control.params_file import check_ros_args, ParamsFileError
 from btac_ros.control.status import Counters, Throttle
 
 NAME = c.VIEWER_NODE
@@ -120,6 +121,12 @@ def main(argv=None):
     session.add_arguments(parser)
     ours = argv[1:argv.index('--ros-args')] if '--ros-args' in argv else argv[1:]
     args = parser.parse_args(ours)
+    try:
+        # The viewer has options, no parameters: a parameters file has nothing for it.
+        check_ros_args(argv[len(ours) + 1:], NAME, ())
+    except ParamsFileError as exc:
+        sys.stderr.write(f'viewer: {exc}\n')
+        return 2
     try:
         rec, view = session.open_view(args)
         if args.bag:

@@ -93,12 +93,10 @@ def test_graph_honours_a_set_ros_domain_id(tmp_path, capsys, monkeypatch):
     assert btac(['graph', '--steps', '20', '--no-progress', '--out', str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert f'ROS domain {domain}' in out.splitlines()[0]
+    assert graph.graph_domain(7) == 7                          # --domain wins
+    assert graph.ros_env(tmp_path, 7)['ROS_DOMAIN_ID'] == '7'
     monkeypatch.delenv('ROS_DOMAIN_ID')
     assert all(1 <= graph.graph_domain() <= 90 for _ in range(20))
-    other = fresh_domain()
-    assert btac(['graph', '--steps', '20', '--no-progress', '--out', str(tmp_path),
-                 '--domain', str(other)]) == 0
-    assert f'ROS domain {other}' in capsys.readouterr().out.splitlines()[0]
 
 
 def test_sigterm_stops_the_run_and_every_node(tmp_path):

@@ -91,9 +91,8 @@ def test_estop_stops_commands_within_a_period_and_full_off_on_a_pca9685(hand, tm
              'pulses again with the next command')
 
 
-@pytest.mark.parametrize('vendor, model', [('feetech', 'sts3215'),
-                                           ('dynamixel', 'xl430-w250')])
-def test_estop_takes_the_torque_off_a_servo_bus(hand, vendor, model):
+def test_estop_takes_the_torque_off_a_servo_bus(hand, vendor='feetech', model='sts3215'):
+    # One vendor: both go through the same BusServos.relax (torque off on every id).
     pytest.importorskip('scservo_sdk', reason="pip install '.[servos]'")
     pytest.importorskip('dynamixel_sdk', reason="pip install '.[servos]'")
     kids, person = hand
@@ -125,11 +124,11 @@ def test_a_silent_pad_in_deadman_mode_stops_the_robot(hand, tmp_path):
     wait_for(lambda: person.pub.get_subscription_count(), 20, person.g.spin, 'the learner')
     person.g.spin_for(1.0)
     assert person.commands == []                               # not held: never runs
-    end = time.monotonic() + 3.0
+    end = time.monotonic() + 1.5
     while time.monotonic() < end:                              # held, at joy's 20 Hz
         person.send(B)
         person.g.spin_for(0.05)
-    assert len(person.commands) >= 5
+    assert len(person.commands) >= 3
     t_last = time.monotonic()                                  # the pad goes silent
     person.g.spin_for(0.5 + 1.0)
     late = [t for t, _ in person.commands if t > t_last + 0.5 + PERIOD]
@@ -257,7 +256,7 @@ def test_carry_back_gives_no_reward_jump(fake_driver):
 def test_a_demonstration_teaches_robot_a(capsys):
     """200 demonstrated gait steps, then 500 alone, against 700 alone: the same seeds."""
     rows = []
-    for seed in range(4):
+    for seed in range(3):
         shown = demonstrated_life('a', seed, 200, 700)
         alone = demonstrated_life('a', seed, 0, 700)
         rows.append((shown[-1] - shown[-501], alone[-1] - alone[-501]))

@@ -162,7 +162,7 @@ def test_btac_graph_joy_keyboard_stops_and_resumes_the_run(tmp_path):
     master, slave = os.openpty()
     out = tmp_path / 'run'
     proc = subprocess.Popen([sys.executable, '-m', 'btac_ros.cli', 'graph', '--realtime',
-                             '--steps', '20', '--joy', 'keyboard', '--no-progress', '--out',
+                             '--steps', '12', '--joy', 'keyboard', '--no-progress', '--out',
                              str(out), '--domain', str(fresh_domain())], stdin=slave,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env=child_env(fresh_domain(), tmp_path), start_new_session=True)
@@ -171,11 +171,11 @@ def test_btac_graph_joy_keyboard_stops_and_resumes_the_run(tmp_path):
         learner_log = out / 'learner.log'
         wait_for(lambda: learner_log.exists() and 'stepping' in learner_log.read_text(), 60,
                  None, 'the learner stepping')
-        time.sleep(1.0)
+        time.sleep(0.5)
         os.write(master, b'b')
         wait_for(lambda: 'E-STOP (e-stop button)' in learner_log.read_text(), 20, None,
                  'the e-stop')
-        time.sleep(1.0)
+        time.sleep(0.5)
         os.write(master, b's')
         stdout, stderr = proc.communicate(timeout=90)
     finally:
@@ -184,7 +184,7 @@ def test_btac_graph_joy_keyboard_stops_and_resumes_the_run(tmp_path):
             proc.wait()
         os.close(master)
     assert proc.returncode == 0, stderr
-    assert 'keys: b or space e-stop' in stderr and '20 steps' in stdout
+    assert 'keys: b or space e-stop' in stderr and '12 steps' in stdout
     log = learner_log.read_text()
     assert 'resumed (resume button)' in log and "'estops': 1" in log
     assert 'publishing /joy from the keys of this terminal' in (out / 'gamepad.log').read_text()

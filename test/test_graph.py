@@ -108,9 +108,10 @@ def test_sigterm_stops_the_run_and_every_node(tmp_path):
                              '--domain', str(fresh_domain())], stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
     try:
-        wait_for(lambda: (out / 'steps.csv').exists()
-                 and len((out / 'steps.csv').read_text().splitlines()) > 3, 60, None,
-                 'steps')
+        log = out / 'learner.log'
+        wait_for(lambda: log.exists() and 'stepping' in log.read_text(), 60, None,
+                 'the learner stepping')
+        time.sleep(0.5)
         proc.send_signal(signal.SIGTERM)
         proc.wait(timeout=60)
     finally:

@@ -68,7 +68,9 @@ def test_measured_joint_states_a_silent_servo_and_torque_off_at_exit(graph_env, 
         wait_for(lambda: any(b'\x02' == d.level and 'servo 1 held, torque off: temperature 85'
                              in d.message for d in probe.diagnostics), 10, probe.g.spin,
                  'ERROR servo 1 held')
-        assert not servos[1].torque and servos[2].torque
+        # A sync write has no status packet: the bus may take it a moment after the log.
+        wait_for(lambda: not servos[1].torque, 5, probe.g.spin, 'servo 1 torque off')
+        assert servos[2].torque
         proc.send_signal(signal.SIGINT)
         assert proc.wait(20) == 0, kids.log('driver')
         assert not any(s.torque for s in servos.values())

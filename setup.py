@@ -9,12 +9,13 @@ setup(
     name=package_name,
     version='0.1.0',
     packages=find_packages(exclude=['test', 'test.*']),
-    package_data={package_name: ['robots/urdf/*.urdf']},
+    package_data={package_name: ['robots/urdf/*.urdf', 'robots/urdf/*.yaml']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
-        ('share/' + package_name + '/urdf', glob('btac_ros/robots/urdf/*.urdf')),
+        ('share/' + package_name + '/urdf', glob('btac_ros/robots/urdf/*.urdf')
+         + glob('btac_ros/robots/urdf/*.yaml')),
     ],
     python_requires='>=3.10',
     # Bounded so that a later major release cannot silently change the set-up.
@@ -26,6 +27,9 @@ setup(
         'tqdm>=4.66,<5',
         'pybullet>=3.2.6,<3.3',
         'PyYAML>=6.0,<7',
+        # A user's robot is often xacro (robot files, btac_ros.robots.urdf_file): ROS's own
+        # xacro, pure Python on PyPI, rather than a macro expander of our own.
+        'xacro>=2.1,<3',
         # rosbag2 (format 9, MCAP) writer and reader in pure Python: `btac record` and
         # `btac plot` work on installs without `ros2 bag`. Only its public API is used.
         'rosbags>=0.11.9,<1',

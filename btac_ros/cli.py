@@ -12,6 +12,8 @@ SUMMARY = 'The btac command: one sub-command per job.'  # --help (also under pyt
 COMMANDS = {
     'puddle': ('btac_ros.experiments.puddle_cli', 'Reproduce the puddle-world figures.'),
     'robot': ('btac_ros.experiments.robot_cli', 'Reproduce Fig. 14 on the simulated robots.'),
+    'robot-file': ('btac_ros.experiments.robot_file_cli',
+                   "Make, check and use your own robot's robot file from its URDF."),
     'pretrain': ('btac_ros.experiments.pretrain_cli',
                  'Learn on randomized simulated robots; write a checkpoint.'),
     'sweep': ('btac_ros.experiments.sweep_cli', 'Sensitivity of the learners to their rates.'),

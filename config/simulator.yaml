@@ -1,7 +1,7 @@
 # Simulator node defaults; `simulator --help` lists the same.
 simulator:
   ros__parameters:
-    # robot model: 'a', 'b', 'c' (see btac_ros/robots/models.py)
+    # robot: 'a', 'b', 'c', or the absolute path of a robot file (docs/your_robot.md)
     robot: a
     # 'lockstep': one control period per command; 'realtime': wall-clock physics
     mode: lockstep

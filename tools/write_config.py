@@ -10,7 +10,7 @@ test/test_config_files.py fails while a file is out of date.
 import pathlib
 import sys
 
-from btac_ros.control.learner_config import LEARNER_PARAMS
+from btac_ros.control.learner_config import LEARNER_PARAMS, robot_params
 from btac_ros.core.settings import PAPER_ROBOT, Param, param_table, param_yaml, RATE_NAMES, \
     TUNED_ROBOT
 from btac_ros.control.driver_config import ServoDriverConfig
@@ -46,23 +46,13 @@ FILES = {
 }
 
 
-def robot_params(robot):
-    """Return the learner's Param rows that match ``robot`` (joints, limits, tree layout)."""
-    m = MODELS[robot]
-    docs = {p.name: p.description for p in LEARNER_PARAMS}
-    values = {'joints': list(m.joint_names), 'positions': m.servo.positions,
-              'joint_low': list(m.servo.low), 'joint_high': list(m.servo.high),
-              'tree_layout': m.tree_layout}
-    return tuple(Param(k, v, docs[k]) for k, v in values.items())
-
-
 def texts():
     """Return {path: text} of every generated config file."""
     out = {ROOT / 'config' / f'{node}.yaml': param_yaml(node, params, header)
            for node, (params, header) in FILES.items()}
     for robot, m in MODELS.items():
         out[ROOT / 'config' / f'robot_{robot}.yaml'] = param_yaml(
-            'learner', robot_params(robot),
+            'learner', robot_params(m),
             f'Learner parameters for simulated Robot {robot.upper()} ({m.title}): '
             f'`--params-file config/robot_{robot}.yaml`.')
     docs = {p.name: p.description for p in LEARNER_PARAMS}

@@ -9,6 +9,8 @@ See docs/driver_contract.md for what a driver must keep.
 """
 from dataclasses import dataclass
 
+from btac_ros.core import settings
+
 
 @dataclass(frozen=True)
 class Qos:
@@ -119,6 +121,6 @@ RELAX_SERVICES = tuple(f'{node}/{RELAX_NAME}' for node in (SERVO_DRIVER_NODE, SI
 
 # Clocks and sizes.
 MODES = ('lockstep', 'realtime')
-MAX_JOINTS = 32
+MAX_JOINTS = settings.MAX_JOINTS
 ENCODER_BITS = (16, 32, 64)   # counter widths a learner unwraps
 WHEEL_ENCODER_BITS = 32       # std_msgs/Int32: what a driver publishes

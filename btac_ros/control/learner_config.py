@@ -306,3 +306,9 @@ class LearnerConfig:
 LEARNER_PARAMS = param_table(LearnerConfig)
 LIVE_PARAMS = tuple(p.name for p in LEARNER_PARAMS if p.live)
 """The parameters a running learner takes at its next step; the rest are read-only."""
+
+
+def robot_params(robot_model):
+    """Return the learner's Param rows for a robot: its robot file's learner values."""
+    docs = {p.name: p.description for p in LEARNER_PARAMS}
+    return tuple(paper.Param(k, v, docs[k]) for k, v in robot_model.learner_values().items())

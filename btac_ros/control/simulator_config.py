@@ -11,13 +11,12 @@ from btac_ros.robots.camera_layout import default_area
 from btac_ros.robots.models import model, ROBOTS
 
 
-
 @dataclass(frozen=True)
 class SimulatorConfig:
     """Simulator node settings; each field's metadata holds its meaning."""
 
-    robot: str = setting('a', f'robot model: {", ".join(map(repr, ROBOTS))} (see '
-                              'btac_ros/robots/models.py)')
+    robot: str = setting('a', f'robot: {", ".join(map(repr, ROBOTS))}, or the absolute path of '
+                              'a robot file (docs/your_robot.md)')
     mode: str = setting('lockstep', "'lockstep': one control period per command; 'realtime': "
                                     'wall-clock physics')
     control_period: float = setting(PAPER_TASK.control_period,
@@ -52,8 +51,10 @@ class SimulatorConfig:
     encoder_port: str = setting('', "bus: a symlink to make to the wheel counter's pty")
 
     def __post_init__(self):
-        check(self.robot in ROBOTS, 'robot',
-              f'must be one of {", ".join(map(repr, ROBOTS))}, got {self.robot!r}')
+        try:
+            model(self.robot)
+        except ValueError as exc:
+            check(False, 'robot', str(exc))
         if self.physics_hz == 0:
             object.__setattr__(self, 'physics_hz', model(self.robot).physics_hz)
         check(self.mode in MODES, 'mode',

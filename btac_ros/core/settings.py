@@ -158,6 +158,8 @@ class RobotTask:
 
 
 PAPER_TASK = RobotTask()
+MAX_JOINTS = 32
+"""The most servo joints of a robot: a robot file, the learner, a driver."""
 
 
 def _yaml_value(value):

@@ -93,3 +93,36 @@ def fail(command, message):
     """Print ``btac <command>: error: <message>`` (one line) on stderr; return exit status 2."""
     sys.stderr.write(f'btac {command}: error: {message}\n')
     return 2
+
+
+def robot_arg(text):
+    """Parse a robot: a shipped name (a, b, c) or a robot file, loaded and checked.
+
+    Returns the name, or the file's absolute path (what the simulator node and worker
+    processes take).
+    """
+    from btac_ros.robots.models import model, spec
+    try:
+        model(text)
+        return spec(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def robot_list(text):
+    """Parse a comma list of distinct robots (names or robot files, as :func:`robot_arg`)."""
+    items = [x.strip() for x in text.split(',') if x.strip()]
+    if not items:
+        raise argparse.ArgumentTypeError(f'must be a comma list of robots, got {text!r}')
+    robots = tuple(robot_arg(x) for x in items)
+    if len(set(robots)) != len(robots):
+        raise argparse.ArgumentTypeError(f'a robot is named twice in {text!r}')
+    from btac_ros.robots.models import label
+    names = [label(r) for r in robots]
+    if len(set(names)) != len(names):
+        raise argparse.ArgumentTypeError(f'two robots have the same name in {text!r} '
+                                         f'({", ".join(names)}): rename one in its file')
+    return robots
+
+
+robot_list.__name__ = 'robot list'

@@ -46,9 +46,10 @@ def add_arguments(parser):
     from btac_ros.core.agents import ALGORITHMS
     from btac_ros.experiments.args import domain_id, nonnegative_int, positive_float, \
         positive_int
-    from btac_ros.robots.models import ROBOTS
-    parser.add_argument('--robot', default='a', choices=ROBOTS,
-                        help='simulated robot (a); c is the 8-servo quadruped')
+    from btac_ros.experiments.args import robot_arg
+    parser.add_argument('--robot', default='a', type=robot_arg,
+                        help='simulated robot: a, b, c (the 8-servo quadruped) or a robot '
+                             'file (docs/your_robot.md) (a)')
     parser.add_argument('--steps', type=positive_int, default=3000,
                         help='learning steps (3000)')
     parser.add_argument('--seed', type=nonnegative_int, default=0,
@@ -130,12 +131,10 @@ def node_commands(robot, steps, seed, out, realtime=False, algorithm='btac', ext
     """Return (simulator argv, learner argv) of one run.
 
     The learner gets the robot's joint names, limits and positions (any number of joints)
-    from :func:`btac_ros.robots.models.model`.
+    from its robot file (:meth:`btac_ros.robots.robot_file.RobotModel.learner_values`).
     """
-    from btac_ros.robots.models import model
+    from btac_ros.robots.models import model, spec
     out = pathlib.Path(out)
-    robot_model = model(robot)
-    servo = robot_model.servo
     sim_seed, learner_seed = seeds(seed)
     mode = 'realtime' if realtime else 'lockstep'
     sim_time = 'false' if realtime else 'true'
@@ -148,7 +147,7 @@ def node_commands(robot, steps, seed, out, realtime=False, algorithm='btac', ext
 
     # The simulator is the clock: it does not listen to its own /clock (use_sim_time off).
     sim = [sys.executable, '-m', 'btac_ros.ros.simulator_node', '--ros-args',
-           *params(robot=robot, mode=mode, seed=sim_seed, variant=variant)]
+           *params(robot=spec(robot), mode=mode, seed=sim_seed, variant=variant)]
     if source == 'camera':
         sim += params(camera='true', truth_csv=out / 'truth.csv')
     if bus:
@@ -156,10 +155,7 @@ def node_commands(robot, steps, seed, out, realtime=False, algorithm='btac', ext
     learner = [sys.executable, '-m', 'btac_ros.ros.learner_node', '--ros-args',
                *(['--params-file', str(params_file)] if params_file else []),
                *params(mode=mode, seed=learner_seed, algorithm=algorithm, max_steps=steps,
-                       joints=list(robot_model.joint_names),
-                       tree_layout=robot_model.tree_layout,
-                       joint_low=list(servo.low), joint_high=list(servo.high),
-                       positions=servo.positions, use_sim_time=sim_time,
+                       **model(robot).learner_values(), use_sim_time=sim_time,
                        checkpoint_path=out / 'checkpoint.npz', steps_csv=out / 'steps.csv',
                        summary_path=out / 'summary.json',
                        progress_source=PROGRESS[source],
@@ -282,6 +278,7 @@ def run_graph(robot, steps, seed, out, realtime=False, algorithm='btac', timeout
     keys are this process's standard input). ``view``: the viewer node's options
     (``--web-port N``, ``--rrd FILE``): it starts first.
     """
+    from btac_ros.robots.models import label, spec
     realtime = realtime or bool(bus)
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -300,7 +297,7 @@ def run_graph(robot, steps, seed, out, realtime=False, algorithm='btac', timeout
     bar = None
     if progress:
         from tqdm import tqdm
-        bar = tqdm(total=steps, unit='step', file=sys.stderr, desc=f'robot {robot}')
+        bar = tqdm(total=steps, unit='step', file=sys.stderr, desc=f'robot {label(robot)}')
     t0 = time.monotonic()
     recorder = sim = learner = tracker = driver = pad = viewer = None
     # SIGTERM ends the run as Ctrl-C does: through the finally below, which stops the nodes
@@ -311,7 +308,8 @@ def run_graph(robot, steps, seed, out, realtime=False, algorithm='btac', timeout
     try:
         if view:
             viewer = start(launch([sys.executable, '-m', 'btac_ros.ros.viewer_node', '--robot',
-                                   robot, *view], 'learner'), env, out / 'viewer.log')
+                                   spec(robot), *view], 'learner'), env,
+                           out / 'viewer.log')
             wait_viewer(viewer, out / 'viewer.log')
         if joy is not None:
             pad = start(launch([sys.executable, '-m', 'btac_ros.ros.gamepad_node', '--ros-args',
@@ -428,6 +426,7 @@ def plot_track(path, table_path, title):
 
 def summarize(out, robot, algorithm, wall_s, domain_id):
     """Return the printed summary of a finished run in ``out`` (on ROS domain ``domain_id``)."""
+    from btac_ros.robots.models import label
     out = pathlib.Path(out)
     step, reward, distance = read_steps(out / 'steps.csv')
     info = json.loads((out / 'summary.json').read_text())
@@ -435,7 +434,7 @@ def summarize(out, robot, algorithm, wall_s, domain_id):
     n = len(step)
     last = min(1000, n)
     lines = [
-        f'btac graph: robot {robot}, {algorithm}, {n} steps in {wall_s:.1f} s '
+        f'btac graph: robot {label(robot)}, {algorithm}, {n} steps in {wall_s:.1f} s '
         f'({n / max(wall_s, 1e-9):.0f} steps/s including start-up), ROS domain {domain_id}',
         f'  distance: {distance[-1] if n else 0.0:.1f} cm in total, '
         f'{distance[-1] - (distance[-last - 1] if n > last else 0.0) if n else 0.0:.1f} cm '
@@ -463,6 +462,7 @@ def view_options(args):
 
 def run(args):
     from btac_ros.experiments import hosts
+    from btac_ros.robots.models import label
     if args.bus and (args.bag or args.progress != 'wheel'):
         return fail('graph', '--bus: the simulated bus carries the servos and the wheel; '
                              'it does not combine with --bag or --progress')
@@ -498,13 +498,13 @@ def run(args):
         return fail('graph', f'the learner exited with code {code} (see {out / "learner.log"})')
     step, _, distance = read_steps(out / 'steps.csv')
     plot_curve(out / 'learning_curve.png', step, distance,
-               f'robot {args.robot}, {args.algorithm}, seed {args.seed} (ROS 2 graph)')
+               f'robot {label(args.robot)}, {args.algorithm}, seed {args.seed} (ROS 2 graph)')
     print(summarize(out, args.robot, args.algorithm, wall, domain))
     if args.progress == 'camera':
         errors = tracker_table(out)
         if len(errors):  # none when no estimate's stamp met a true pose's
             plot_track(out / 'tracker.png', out / 'tracker.csv',
-                       f'robot {args.robot}: the marker tracker and the true path')
+                       f'robot {label(args.robot)}: the marker tracker and the true path')
             print(f'  tracking: {len(errors)} observations, error median '
                   f'{np.median(errors) * 1e3:.1f} mm, p95 {np.percentile(errors, 95) * 1e3:.1f} '
                   f'mm; {out / "tracker.csv"}, {out / "tracker.png"}')

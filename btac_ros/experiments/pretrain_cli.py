@@ -33,13 +33,12 @@ from btac_ros.control import pretrained
 from btac_ros.control.checkpoint import save_checkpoint
 from btac_ros.control.learner_config import LIVE_PARAMS
 from btac_ros.experiments import executors
-from btac_ros.experiments.args import fail, nonnegative_int, positive_int
-from btac_ros.experiments.robot_cli import add_executor_arguments, check_out
+from btac_ros.experiments.args import fail, nonnegative_int, positive_int, robot_arg
+from btac_ros.experiments.robot_cli import add_executor_arguments, check_out, default_steps
 from btac_ros.experiments.robot_life import live, make_controller, robot_config
-from btac_ros.robots.models import ROBOTS
+from btac_ros.robots.models import label, model
 from btac_ros.robots.variants import training_seed, validation_seed
 
-DEFAULT_STEPS = {'a': 3000, 'b': 3000, 'c': 5000}
 AVERAGE = 'average'
 
 
@@ -56,14 +55,17 @@ class Run(NamedTuple):
 
 
 def add_arguments(parser):
-    parser.add_argument('--robot', choices=ROBOTS, default='a', help='simulated robot (a)')
+    parser.add_argument('--robot', type=robot_arg, default='a',
+                        help='simulated robot: a, b, c or a robot file (docs/your_robot.md) '
+                             '(a)')
     parser.add_argument('--out', default='runs/pretrain', help='output folder (runs/pretrain)')
     parser.add_argument('--learners', type=positive_int, default=4,
                         help='K learners trained in parallel, then combined (4)')
     parser.add_argument('--variants', type=positive_int, default=3,
                         help='randomized robots each learner learns on, in turn (3)')
     parser.add_argument('--steps', type=positive_int, default=None,
-                        help='steps on each variant (3000 on Robots A and B, 5000 on C)')
+                        help='steps on each variant (3000 on Robots A and B, 5000 on C and '
+                             'on a robot file with more than 2 joints)')
     parser.add_argument('--validation-runs', type=positive_int, default=4,
                         help='validation variants per candidate (4)')
     parser.add_argument('--validation-steps', type=positive_int, default=1000,
@@ -162,20 +164,22 @@ def run(args):
         return 2
     out.mkdir(parents=True, exist_ok=True)
     robot = args.robot
-    steps = args.steps or DEFAULT_STEPS[robot]
+    steps = args.steps or default_steps(robot)
     try:
         training = plan_training(robot, args.learners, args.variants, steps, args.seed)
         validation_seed(args.validation_runs - 1)
     except ValueError as exc:
         return fail('pretrain', f'--learners/--variants/--validation-runs: {exc}')
-    key = json.dumps([robot, args.learners, args.variants, steps, args.validation_runs,
-                      args.validation_steps, args.seed])
+    # The robot's model and URDF text: a changed robot file does not reuse old parts.
+    key = json.dumps([robot, repr(model(robot)), model(robot).urdf.read_text(), args.learners,
+                      args.variants, steps, args.validation_runs, args.validation_steps,
+                      args.seed])
     parts = Parts(out, hashlib.sha256(key.encode()).hexdigest()[:16])
     total = len(training) * args.variants * steps
     total += (args.learners + 1) * args.validation_runs * args.validation_steps
     from tqdm import tqdm
     start = time.perf_counter()
-    with tqdm(total=total, unit='step', file=sys.stderr, desc=f'pretrain robot {robot}',
+    with tqdm(total=total, unit='step', file=sys.stderr, desc=f'pretrain robot {label(robot)}',
               disable=args.no_progress) as bar:
         try:
             trained = execute(training, parts, args, bar)
@@ -197,9 +201,9 @@ def run(args):
                               training, scores, best)
     (out / 'pretrain.json').write_text(json.dumps(record, indent=1) + '\n')
     from btac_ros.experiments.robot_cli import CM_PER_PULSE
-    print(f'btac pretrain: robot {robot}, {args.learners} learners x {args.variants} variants '
-          f'x {steps} steps, validated on {args.validation_runs} x {args.validation_steps} '
-          f'steps, in {wall:.1f} s ({args.jobs} {args.executor} job(s))')
+    print(f'btac pretrain: robot {label(robot)}, {args.learners} learners x {args.variants} '
+          f'variants x {steps} steps, validated on {args.validation_runs} x '
+          f'{args.validation_steps} steps, in {wall:.1f} s ({args.jobs} {args.executor} job(s))')
     for name, score in sorted(scores.items(), key=lambda kv: -kv[1]):
         print(f'  {name:9s} validation distance {score * CM_PER_PULSE:8.1f} cm per '
               f'{args.validation_steps} steps' + ('  <- written' if name == best else ''))
@@ -215,7 +219,7 @@ def write_checkpoint(path, robot, params, args, steps, training, scores, best):
               'validation_runs': args.validation_runs,
               'validation_steps': args.validation_steps, 'seed': args.seed,
               'validation_pulses': scores, 'written': best,
-              'summary': f'btac pretrain: robot {robot}, {args.learners} learners x '
+              'summary': f'btac pretrain: robot {label(robot)}, {args.learners} learners x '
                          f'{args.variants} variants x {steps} steps, {best}'}
     save_checkpoint(path, params=params, step=0,
                     rng_state=np.random.default_rng(args.seed).bit_generator.state,

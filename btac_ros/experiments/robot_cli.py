@@ -52,8 +52,9 @@ from btac_ros.core.agents import check_actor_memory, make_agent, make_coder, sta
     TREE_LAYOUTS
 from btac_ros.core.settings import PAPER_ROBOT, PAPER_TASK, ROBOT_PROFILES
 from btac_ros.experiments import executors
-from btac_ros.experiments.args import add_no_plot, comma_list, fail, nonnegative_int, positive_int
-from btac_ros.robots.models import model, ROBOTS
+from btac_ros.experiments.args import add_no_plot, comma_list, fail, nonnegative_int, \
+    positive_int, robot_list
+from btac_ros.robots.models import label, model, ROBOTS
 
 DEFAULT_LAYOUT = LearnerConfig().tree_layout  # 'btac' = config/learner.yaml's tree_layout
 MAX_ACTOR_MB = LearnerConfig().max_actor_mb
@@ -73,7 +74,28 @@ LAST = 1000  # the summary's "distance over the last 1000 steps"
 CM_PER_PULSE = math.pi * PAPER_TASK.wheel_diameter / PAPER_TASK.pulses_per_rev * 100.0
 # Rough CPU ms per step (benchmarks/bench_robot.py), only to start the longest tasks first.
 STEP_COST_MS = {'a': 1.25, 'b': 1.45, 'c': 4.0, 'flat': 0.085, 'random': 0.0, 'gait': 0.0}
+JOINT_COST_MS = 0.5  # a robot file's robot: per servo joint (C: 4.0 ms for 8)
 LEARNER_COST_MS = 0.07
+
+
+def default_steps(robot):
+    """Return the steps of a run on ``robot``: 3000 (the paper's) up to 2 joints, else 5000."""
+    return DEFAULT_STEPS.get(robot) or (PAPER_TASK.steps if model(robot).n_joints <= 2
+                                        else DEFAULT_STEPS['c'])
+
+
+def default_algorithms(robots):
+    """Return the default algorithms: Fig. 14's up to 2 joints, else the robots' own trees."""
+    if all(model(r).n_joints <= 2 for r in robots):
+        return DEFAULT_ALGORITHMS
+    if 'c' in robots:
+        return DEFAULT_ALGORITHMS_C
+    return tuple(dict.fromkeys(f'btac-{model(r).tree_layout}' for r in robots)) + REFERENCES
+
+
+def has_gait(robot):
+    """Return True if ``robot``'s file has a hand-written gait (else: no gait reference)."""
+    return bool(model(robot).gait)
 
 
 class Task(NamedTuple):
@@ -90,18 +112,21 @@ class Task(NamedTuple):
 
 def add_arguments(parser):
     parser.add_argument('--steps', type=positive_int, default=None,
-                        help='control steps per run (3000 on Robots A and B, 5000 on C)')
+                        help='control steps per run (3000 on Robots A and B, 5000 on C and '
+                             'on a robot file with more than 2 joints)')
     parser.add_argument('--runs', type=positive_int, default=20,
                         help='seeds per robot and algorithm (20)')
     parser.add_argument('--out', default='runs/robot', help='output folder (runs/robot)')
     parser.add_argument('--seed', type=nonnegative_int, default=0,
                         help='base seed; run k uses seed + k (0)')
-    parser.add_argument('--robots', type=comma_list(ROBOTS), default=('a', 'b'),
-                        help=f'comma list of {", ".join(ROBOTS)} (a,b)')
+    parser.add_argument('--robots', type=robot_list, default=('a', 'b'),
+                        help='comma list of a, b, c and robot files (docs/your_robot.md) '
+                             '(a,b)')
     parser.add_argument('--algorithms', type=comma_list(ALGORITHMS), default=None,
                         help=f'comma list of {", ".join(ALGORITHMS)} (default '
                              f'{",".join(DEFAULT_ALGORITHMS)}; with robot c '
-                             f'{",".join(DEFAULT_ALGORITHMS_C)})')
+                             f'{",".join(DEFAULT_ALGORITHMS_C)}; with another robot of more '
+                             "than 2 joints its file's tree and random)")
     parser.add_argument('--settings', choices=tuple(ROBOT_PROFILES), default='paper',
                         help="learner rates: 'paper' (sec. 5, the reproduction) or another "
                              'profile of btac_ros.core.settings.ROBOT_PROFILES (paper)')
@@ -254,7 +279,8 @@ def task_cost(task):
     """Return the estimated CPU cost (ms) of one :class:`Task`."""
     robot, algorithm, _, steps = task[:4]
     learner = STEP_COST_MS.get(algorithm, LEARNER_COST_MS)
-    return steps * (STEP_COST_MS[robot] + learner)
+    robot_ms = STEP_COST_MS.get(robot) or JOINT_COST_MS * model(robot).n_joints
+    return steps * (robot_ms + learner)
 
 
 def make_tasks(robots, algorithms, seeds, steps, settings=PAPER_ROBOT, variant_seed=None,
@@ -267,11 +293,12 @@ def make_tasks(robots, algorithms, seeds, steps, settings=PAPER_ROBOT, variant_s
     """
     variants = dict.fromkeys(seeds, 0) if variant_seed is None else \
         {s: variant_seed + k for k, s in enumerate(seeds)}
+    gaits = [r for r in robots if has_gait(r)]
     if variant_seed is None:
-        tasks = [Task(r, 'gait', 0, steps[r]) for r in robots]
+        tasks = [Task(r, 'gait', 0, steps[r]) for r in gaits]
     else:
         tasks = [Task(r, 'gait', s, steps[r], variant=variants[s]) for s in seeds
-                 for r in robots]
+                 for r in gaits]
     tasks += [Task(r, a, s, steps[r], settings, variants[s], checkpoint) for s in seeds
               for r in robots for a in algorithms]
     return sorted(tasks, key=task_cost, reverse=True)
@@ -316,7 +343,10 @@ def gait_curves(results, robot, seeds, steps):
     """Return the gait reference of each seed, pulses [n_seeds, steps].
 
     With variants each seed has its own (keyed by the seed); else the one gait (seed 0).
+    None: the robot has no gait.
     """
+    if not has_gait(robot):
+        return None
     keys = [(robot, 'gait', s, steps) for s in seeds]
     if not all(k in results for k in keys):
         keys = [(robot, 'gait', 0, steps)] * len(seeds)
@@ -340,22 +370,33 @@ def summarise(results, robots, algorithms, seeds, steps, cm_per_pulse=CM_PER_PUL
     lines = [f'distance over the last {LAST} steps (or the whole run if shorter), cm, '
              f'mean +- sd over {n} seeds [min, max]:']
     for r in robots:
-        gait = gait_curves(results, r, seeds, steps[r]) * cm_per_pulse
-        lines.append(f'  robot {r} gait   {last_distance(gait).mean():8.1f}  (hand-written, '
-                     'deterministic' + (')' if np.all(gait == gait[0]) else
-                                        ', mean over the variants)'))
+        gait = gait_curves(results, r, seeds, steps[r])
+        if gait is None:
+            lines.append(f'  robot {label(r)} gait   no gait (the robot file has none)')
+        else:
+            gait = gait * cm_per_pulse
+            lines.append(f'  robot {label(r)} gait   {last_distance(gait).mean():8.1f}  '
+                         '(hand-written, deterministic' + (')' if np.all(gait == gait[0]) else
+                                                           ', mean over the variants)'))
         for a in algorithms:
             d = np.array([results[(r, a, s, steps[r])] for s in seeds]) * cm_per_pulse
             d_last = last_distance(d)
-            lines.append(f'  robot {r} {a:6s} {d_last.mean():8.1f} +- {d_last.std():6.1f} '
+            lines.append(f'  robot {label(r)} {a:6s} {d_last.mean():8.1f} +- {d_last.std():6.1f} '
                          f'[{d_last.min():.1f}, {d_last.max():.1f}]; total at step {steps[r]}: '
                          f'{d[:, -1].mean():.1f}')
     lines.append(f'gait speed at step t = distance over the trailing {SPEED_WINDOW} steps / '
                  f'{SPEED_WINDOW}; reference = mean speed of the hand-written gait over the run')
     for r in robots:
-        gaits = gait_curves(results, r, seeds, steps[r]) * cm_per_pulse
+        gaits = gait_curves(results, r, seeds, steps[r])
+        if gaits is None:
+            lines.append(f'  robot {label(r)}: no gait, so no half-gait speed')
+            if all(a in algorithms for a in NODE_ARMS):
+                lines += compare_arms(results, r, seeds, steps[r], None)
+            continue
+        gaits = gaits * cm_per_pulse
         ref = gaits[:, -1].mean() / steps[r]
-        lines.append(f'  robot {r}: hand-written gait {ref:.3f} cm/step; half = {ref / 2:.3f}'
+        lines.append(f'  robot {label(r)}: hand-written gait {ref:.3f} cm/step; half = '
+                     f'{ref / 2:.3f}'
                      + ('' if np.all(gaits == gaits[0]) else ' (mean; each run against its '
                                                              "variant's gait)"))
         for a in algorithms:
@@ -375,20 +416,26 @@ def compare_arms(results, robot, seeds, steps, gaits):
     """Return the lines comparing 'pretrained' with 'scratch', paired by seed."""
     d = {a: np.array([results[(robot, a, s, steps)] for s in seeds]) * CM_PER_PULSE
          for a in NODE_ARMS}
-    # A run that never reaches half speed counts as reaching it at the end (a lower bound).
-    hit = {a: np.array([h or steps for h in half_speed_steps(d[a], gaits)], dtype=float)
-           for a in NODE_ARMS}
     first = {a: first_distance(d[a]) for a in NODE_ARMS}
     last = {a: last_distance(d[a]) for a in NODE_ARMS}
-    never = {a: sum(h is None for h in half_speed_steps(d[a], gaits)) for a in NODE_ARMS}
-    ratio = np.median(hit['pretrained']) / max(np.median(hit['scratch']), 1.0)
+    if gaits is None:
+        half = '    steps to half the gait speed: no gait'
+    else:
+        # A run that never reaches half speed counts as reaching it at the end (a lower
+        # bound).
+        hit = {a: np.array([h or steps for h in half_speed_steps(d[a], gaits)], dtype=float)
+               for a in NODE_ARMS}
+        never = {a: sum(h is None for h in half_speed_steps(d[a], gaits)) for a in NODE_ARMS}
+        ratio = np.median(hit['pretrained']) / max(np.median(hit['scratch']), 1.0)
+        half = (f'    steps to half the gait speed (median; never = {steps}): pretrained '
+                f'{np.median(hit["pretrained"]):.0f} ({never["pretrained"]} never), scratch '
+                f'{np.median(hit["scratch"]):.0f} ({never["scratch"]} never): ratio '
+                f'{ratio:.2f}')
     first_ratio = f'ratio {first["pretrained"].mean() / first["scratch"].mean():.2f}' \
         if first['scratch'].mean() > 0 else 'no ratio: scratch <= 0'
     wins = int(np.sum(last['pretrained'] >= last['scratch']))
-    return [f'  robot {robot}: pretrained vs scratch, paired over {len(seeds)} seeds',
-            f'    steps to half the gait speed (median; never = {steps}): pretrained '
-            f'{np.median(hit["pretrained"]):.0f} ({never["pretrained"]} never), scratch '
-            f'{np.median(hit["scratch"]):.0f} ({never["scratch"]} never): ratio {ratio:.2f}',
+    return [f'  robot {label(robot)}: pretrained vs scratch, paired over {len(seeds)} seeds',
+            half,
             f'    first {LAST} steps: pretrained {first["pretrained"].mean():.1f} cm, scratch '
             f'{first["scratch"].mean():.1f} cm: {first_ratio}',
             f'    last {LAST} steps: pretrained {last["pretrained"].mean():.1f} cm, scratch '
@@ -404,11 +451,12 @@ def write_csv(path, results, robots, algorithms, seeds, steps, cm_per_pulse=CM_P
         keys = [k for r in robots for k in dict.fromkeys(
             (r, 'gait', s, steps[r]) if (r, 'gait', s, steps[r]) in results
             else (r, 'gait', 0, steps[r]) for s in seeds)]
+        keys = [k for k in keys if k in results]  # no 'gait' rows for a robot without one
         keys += [(r, a, s, steps[r]) for r in robots for a in algorithms for s in seeds]
         for key in keys:
             r, a, s, _ = key
             cm = results[key] * cm_per_pulse
-            w.writerows((r, a, s, t + 1, f'{d:.4f}') for t, d in enumerate(cm))
+            w.writerows((label(r), a, s, t + 1, f'{d:.4f}') for t, d in enumerate(cm))
 
 
 COLOURS = {'scratch': 'tab:blue', 'pretrained': 'tab:green',
@@ -433,10 +481,12 @@ def plot(path, results, robots, algorithms, seeds, steps, cm_per_pulse=CM_PER_PU
             ax.plot(t, d.mean(axis=0), color=COLOURS[a],
                     label=f'{LABELS.get(a, a)} (mean, 10-90 % of {len(seeds)} seeds)')
         gaits = gait_curves(results, r, seeds, steps[r])
-        ax.plot(t, gaits.mean(axis=0) * cm_per_pulse, 'k--', lw=1,
-                label='hand-written gait' + ('' if np.all(gaits == gaits[0]) else
-                                             ' (mean over the variants)'))
-        ax.set_title(f'Robot {r.upper()} (PyBullet)')
+        if gaits is not None:
+            ax.plot(t, gaits.mean(axis=0) * cm_per_pulse, 'k--', lw=1,
+                    label='hand-written gait' + ('' if np.all(gaits == gaits[0]) else
+                                                 ' (mean over the variants)'))
+        ax.set_title(f'Robot {label(r).upper()} (PyBullet)' if r in ROBOTS else
+                     f'{label(r)} (PyBullet)')
         ax.set_xlabel('step (0.2 s)')
         ax.set_ylabel('accumulated distance (cm)')
         ax.grid(alpha=0.3)
@@ -460,7 +510,7 @@ def check_learners(robots, algorithms, steps):
                 try:
                     check_memory(a, robot_shape(r), steps[r])
                 except ValueError as exc:
-                    return f'--algorithms {a} on robot {r}: {exc}'
+                    return f'--algorithms {a} on robot {label(r)}: {exc}'
     return None
 
 
@@ -475,7 +525,7 @@ def check_checkpoint(checkpoint, robots, algorithms):
     for r in robots:
         problem = checkpoint_problem(checkpoint, r)
         if problem:
-            return f'--checkpoint on robot {r}: {problem}'
+            return f'--checkpoint on robot {label(r)}: {problem}'
     return None
 
 
@@ -498,9 +548,9 @@ def run(args):
     if algorithms is None and args.checkpoint:
         algorithms = NODE_ARMS
     if algorithms is None:
-        algorithms = DEFAULT_ALGORITHMS_C if 'c' in robots else DEFAULT_ALGORITHMS
+        algorithms = default_algorithms(robots)
     seeds = [args.seed + k for k in range(args.runs)]
-    steps = {r: args.steps or DEFAULT_STEPS[r] for r in robots}
+    steps = {r: args.steps or default_steps(r) for r in robots}
     settings = ROBOT_PROFILES[args.settings]
     message = check_learners(robots, algorithms, steps) or check_checkpoint(
         args.checkpoint, robots, algorithms)
@@ -516,7 +566,7 @@ def run(args):
     write_csv(out / 'distance.csv', results, robots, algorithms, seeds, steps)
     if not args.no_plot:
         plot(out / 'distance.png', results, robots, algorithms, seeds, steps)
-    n_steps = sum(steps[r] * (len(seeds) * len(algorithms) + 1) for r in robots)
+    n_steps = sum(steps[r] * (len(seeds) * len(algorithms) + has_gait(r)) for r in robots)
     print(f'btac robot: {len(robots)} robot(s) x {len(algorithms)} algorithm(s) x '
           f'{len(seeds)} seed(s) ({args.settings} settings, steps '
           f'{"/".join(str(steps[r]) for r in robots)}) + gait in {wall:.1f} s with '

@@ -20,10 +20,9 @@ def robot_config(robot, **overrides):
     The robot's joints, limits, positions and tree layout, as ``config/robot_<name>.yaml``
     and ``btac graph`` give them; ``overrides`` (seed, rates, ...) on top.
     """
-    m = model(robot)
-    return LearnerConfig(joints=m.joint_names, positions=m.servo.positions,
-                         joint_low=m.servo.low, joint_high=m.servo.high,
-                         tree_layout=m.tree_layout, **overrides)
+    values = model(robot).learner_values()
+    return LearnerConfig(**{k: tuple(v) if isinstance(v, list) else v
+                            for k, v in values.items()}, **overrides)
 
 
 def life_seeds(seed):

@@ -377,7 +377,7 @@ def run(args):
     base = ROBOT_PROFILES[args.settings]
     robots, algorithms = args.robots, args.algorithms
     seeds = [args.seed + k for k in range(args.runs)]
-    steps = {r: args.steps or robot_cli.DEFAULT_STEPS[r] for r in robots}
+    steps = {r: args.steps or robot_cli.default_steps(r) for r in robots}
     message = robot_cli.check_learners(robots, algorithms, steps)
     if message:
         return fail('sweep', message)

@@ -2,7 +2,7 @@
 
 ``CrawlerSim`` loads a robot of :mod:`btac_ros.robots.models` (Robot A: a box body with a
 two-link arm; Robot B: two boxes joined by a bend and a twist joint; Robot C: a quadruped with
-8 servos) from the URDF files shipped in ``btac_ros/robots/urdf``, drives its N joints as
+8 servos; or any robot file's URDF, :mod:`btac_ros.robots.robot_file`), drives its N joints as
 hobby servos (:mod:`btac_ros.robots.servo_model`) and counts the pulses of the 3 cm measuring wheel
 (:mod:`btac_ros.robots.wheel`). One physics client per instance, DIRECT by default
 (``gui=True`` opens a window for a person to watch).
@@ -39,12 +39,12 @@ WHEEL_SUBSTEPS = 8
 
 
 def default_servo(robot):
-    """Return the default :class:`ServoConfig` of ``robot`` (one of :data:`ROBOTS`)."""
+    """Return the default :class:`ServoConfig` of ``robot`` (a name or a robot file)."""
     return model(robot).servo
 
 
 def default_urdf(robot):
-    """Return the path of the URDF file shipped for ``robot`` (one of :data:`ROBOTS`)."""
+    """Return the path of the URDF file PyBullet loads for ``robot`` (a name or a robot file)."""
     return model(robot).urdf
 
 
@@ -74,9 +74,9 @@ class CrawlerSim:
 
     Parameters
     ----------
-    robot : {'a', 'b', 'c'}
-        Robot A (two-link arm), Robot B (bend + twist body) or Robot C (quadruped, 8 joints);
-        :data:`ROBOTS`.
+    robot : str, path or RobotModel
+        Robot A (two-link arm), Robot B (bend + twist body), Robot C (quadruped, 8 joints)
+        (:data:`ROBOTS`), or a robot file (:func:`btac_ros.robots.models.model`).
     control_period : float
         Length of one control step in s (paper: about 0.2 s).
     physics_hz : float or None
@@ -140,6 +140,9 @@ class CrawlerSim:
         self.wheel = MeasuringWheel()
         self._rng = np.random.default_rng(seed)
         self.gui = bool(gui)
+        self._flags = pb.URDF_USE_INERTIA_FROM_FILE | (
+            pb.URDF_USE_SELF_COLLISION | pb.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT
+            if self.model.self_collision else 0)
         self._wall0 = None
         self._angles = servo.position_angles()
         self._rows = np.arange(servo.n_joints)
@@ -152,7 +155,8 @@ class CrawlerSim:
         self.world = 0
         try:
             if not self.variant.identity:
-                fd, name = tempfile.mkstemp(prefix=f'robot_{robot}_v{variant}.', suffix='.urdf')
+                fd, name = tempfile.mkstemp(prefix=f'robot_{self.model.name}_v{variant}.',
+                                            suffix='.urdf')
                 with os.fdopen(fd, 'w') as f:
                     f.write(variant_urdf(path, self.variant))
                 self._load_path = pathlib.Path(name)
@@ -189,8 +193,7 @@ class CrawlerSim:
         try:
             with _quiet_stderr():
                 self._body = pb.loadURDF(str(self._load_path), [0, 0, 0.2],
-                                         flags=pb.URDF_USE_INERTIA_FROM_FILE,
-                                         physicsClientId=cid)
+                                         flags=self._flags, physicsClientId=cid)
         except pb.error as exc:
             raise ValueError(f'cannot load URDF {self.urdf_path}: {exc}') from None
         names = {}

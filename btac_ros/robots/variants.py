@@ -9,8 +9,8 @@ servo speed         x [0.6, 1.2] of ``max_speed`` (one servo type: all joints)
 servo lag           [0, 0.04] s before a new target takes effect (dead time of a hobby
                     servo's control loop and its 20 ms PWM frame), whole physics steps
 link lengths        x [0.9, 1.1] per link: every position inside the link (shapes, centre of
-                    mass, the joints it carries) and its boxes; the inertia goes with the
-                    square. Spheres (feet, tips) keep their radius.
+                    mass, the joints it carries), its boxes and meshes; the inertia goes
+                    with the square. Spheres (feet, tips) and cylinders keep their size.
 joint offsets       +-0.05 rad per servo joint: the horn sits off by that angle, so the joint
                     turns to target + offset and the servo reports the angle - offset
 ==================  =========================================================================
@@ -94,6 +94,9 @@ def variant_urdf(urdf_path, variant):
             _scale_xyz(origin, length)
         for box in link.iter('box'):
             box.set('size', ' '.join(f'{float(v) * length:.6g}' for v in box.get('size').split()))
+        for mesh in link.iter('mesh'):
+            scale = (mesh.get('scale') or '1 1 1').split()
+            mesh.set('scale', ' '.join(f'{float(v) * length:.6g}' for v in scale))
         mass = link.find('inertial/mass')
         if mass is not None:
             mass.set('value', f'{float(mass.get("value")) * mass_factor:.6g}')

@@ -74,10 +74,11 @@ class RosRobotEnv(gym.Env):
                              'a driver that runs on its own)')
         self.robot, self.mode, self.obs_mode, self.action_mode = robot, mode, obs, action
         if joints is None:
-            from btac_ros.robots.models import model
-            m = model(robot)
-            joints, low, high, positions = (m.joint_names, m.servo.low, m.servo.high,
-                                            m.servo.positions)
+            from btac_ros.robots.models import model, spec
+            values = model(robot).learner_values()
+            self.robot = spec(robot)  # the simulator node takes a robot file's absolute path
+            joints, low, high, positions = (values['joints'], values['joint_low'],
+                                            values['joint_high'], values['positions'])
         else:
             self.robot = None
         self.joints = tuple(joints)

@@ -13,7 +13,6 @@ import socket
 import urllib.parse
 
 APPLICATION = 'btac_ros'
-ROBOTS = ('a', 'b', 'c')
 
 
 class ViewError(ValueError):
@@ -21,8 +20,8 @@ class ViewError(ValueError):
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument('--robot', choices=ROBOTS, default='a',
-                        help='the simulated robot whose URDF is shown (a)')
+    parser.add_argument('--robot', default='a',
+                        help='the robot whose URDF is shown: a, b, c or a robot file (a)')
     parser.add_argument('--namespace', default='', metavar='NS',
                         help="the robot's namespace (default: none)")
     parser.add_argument('--web-port', type=int, default=None, metavar='N',
@@ -58,10 +57,13 @@ def free_port() -> int:
 
 
 def robot_model(robot: str):
-    """Return (URDF path, joint names) of a shipped robot."""
-    from btac_ros.robots.crawler import default_urdf
+    """Return (URDF path, joint names) of a robot: a name or a robot file (ViewError)."""
     from btac_ros.robots.models import model
-    return default_urdf(robot), model(robot).joint_names
+    try:
+        m = model(robot)
+    except ValueError as exc:
+        raise ViewError(f'--robot: {exc}') from None
+    return m.urdf, m.joint_names
 
 
 def check_options(args) -> None:

@@ -1,0 +1,181 @@
+"""A user's URDF as PyBullet needs it: xacro expanded, mesh URIs resolved, joints and links read.
+
+Exporters (onshape-to-robot, fusion2urdf) and hand-written descriptions put meshes behind
+``package://NAME/...`` URIs, ``file://`` URIs or paths relative to the URDF. PyBullet resolves
+none of the first kind, so :func:`read_urdf` rewrites every mesh to an absolute path and, when
+anything changed (or the file was xacro), writes the result once per process to a temporary
+file that PyBullet loads. A URDF that needs no change is loaded as it is.
+
+``package://NAME/`` resolves through ``packages`` ({NAME: folder}) or else to the nearest
+folder above the URDF that holds a ``package.xml`` naming NAME (as a ROS workspace would).
+"""
+import atexit
+from dataclasses import dataclass
+import hashlib
+import pathlib
+import shutil
+import tempfile
+import urllib.parse
+import xml.etree.ElementTree as ET
+
+XACRO_SUFFIXES = ('.xacro',)
+SERVO_TYPES = ('revolute', 'prismatic')
+SKIP_REASONS = {
+    'fixed': 'fixed: no degree of freedom',
+    'continuous': 'continuous: no limits, a passive joint (no motor holds it)',
+    'floating': 'floating: not a servo',
+    'planar': 'planar: not a servo',
+}
+_TEMP = {}
+
+
+class UrdfError(ValueError):
+    """A URDF that cannot be used: the message is one line naming the file and the cause."""
+
+
+@dataclass(frozen=True)
+class UrdfJoint:
+    """One URDF joint: type, parent and child links and ``<limit>`` (None where absent)."""
+
+    name: str
+    type: str
+    parent: str
+    child: str
+    lower: float = None
+    upper: float = None
+    effort: float = None
+    velocity: float = None
+
+
+@dataclass(frozen=True)
+class UrdfInfo:
+    """What a robot file needs of a URDF.
+
+    ``path`` is the file PyBullet loads (``source`` itself, or its resolved copy); ``links``
+    maps each link name to its mass (None: no ``<inertial>``), in file order.
+    """
+
+    source: pathlib.Path
+    path: pathlib.Path
+    name: str
+    links: dict
+    joints: tuple
+    base: str
+    meshes: int
+
+    def joint(self, name):
+        """Return the :class:`UrdfJoint` called ``name`` (None if there is none)."""
+        return next((j for j in self.joints if j.name == name), None)
+
+    @property
+    def total_mass(self):
+        """Return the sum of the links' masses in kg."""
+        return sum(m for m in self.links.values() if m is not None)
+
+
+def _float(element, key):
+    value = element.get(key) if element is not None else None
+    return None if value is None else float(value)
+
+
+def expand(path):
+    """Return the URDF text of ``path``: the file itself, or its xacro expansion."""
+    path = pathlib.Path(path)
+    if not path.is_file():
+        raise UrdfError(f'URDF file not found: {path}')
+    if path.suffix not in XACRO_SUFFIXES:
+        return path.read_text()
+    import xacro
+    try:
+        return xacro.process_file(str(path)).toxml()
+    except Exception as exc:  # xacro raises its own, XML and name errors: its message counts
+        raise UrdfError(f'xacro {path}: {" ".join(str(exc).split())}') from None
+
+
+def package_root(name, start, packages):
+    """Return the folder of package ``name``: ``packages[name]``, or a package.xml above."""
+    if name in packages:
+        return pathlib.Path(packages[name])
+    for folder in (start, *start.parents):
+        manifest = folder / 'package.xml'
+        if manifest.is_file():
+            try:
+                found = ET.parse(manifest).getroot().findtext('name')
+            except ET.ParseError:
+                continue
+            if found is not None and found.strip() == name:
+                return folder
+    return None
+
+
+def resolve_uri(uri, folder, packages):
+    """Return the absolute path of mesh ``uri`` seen from a URDF in ``folder`` (None: unknown)."""
+    if uri.startswith('package://'):
+        name, _, rest = uri[len('package://'):].partition('/')
+        root = package_root(name, folder, packages)
+        return None if root is None else (root / urllib.parse.unquote(rest)).resolve()
+    if uri.startswith('file://'):
+        return pathlib.Path(urllib.parse.unquote(urllib.parse.urlparse(uri).path)).resolve()
+    return (folder / uri).resolve()
+
+
+def _temp_dir():
+    if 'dir' not in _TEMP:
+        _TEMP['dir'] = pathlib.Path(tempfile.mkdtemp(prefix='btac_urdf_'))
+        atexit.register(shutil.rmtree, _TEMP['dir'], True)
+    return _TEMP['dir']
+
+
+def read_urdf(path, packages=None):
+    """Return the :class:`UrdfInfo` of a URDF or xacro file (UrdfError: one line)."""
+    source = pathlib.Path(path).resolve()
+    packages = {k: pathlib.Path(v) for k, v in (packages or {}).items()}
+    text = expand(source)
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as exc:
+        raise UrdfError(f'URDF {source} is not XML: {exc}') from None
+    if root.tag != 'robot':
+        raise UrdfError(f'URDF {source}: the root element is <{root.tag}>, not <robot>')
+    folder, changed, meshes = source.parent, source.suffix in XACRO_SUFFIXES, 0
+    links = {}
+    for link in root.findall('link'):
+        name = link.get('name')
+        mass = link.find('inertial/mass')
+        links[name] = None if mass is None else float(mass.get('value', 0.0))
+        for mesh in link.iter('mesh'):
+            uri = mesh.get('filename', '')
+            found = resolve_uri(uri, folder, packages)
+            if found is None:
+                raise UrdfError(f"URDF {source}: link '{name}': no package for mesh {uri} "
+                                "(add it to the robot file's packages, or a package.xml "
+                                'above the URDF)')
+            if not found.is_file():
+                raise UrdfError(f"URDF {source}: link '{name}': mesh file not found: {found} "
+                                f'({uri})')
+            meshes += 1
+            if str(found) != uri:
+                mesh.set('filename', str(found))
+                changed = True
+    if not links:
+        raise UrdfError(f'URDF {source} has no <link>')
+    joints = []
+    for joint in root.findall('joint'):
+        limit = joint.find('limit')
+        joints.append(UrdfJoint(
+            joint.get('name'), joint.get('type'), joint.find('parent').get('link'),
+            joint.find('child').get('link'), _float(limit, 'lower'), _float(limit, 'upper'),
+            _float(limit, 'effort'), _float(limit, 'velocity')))
+    children = {j.child for j in joints}
+    bases = [name for name in links if name not in children]
+    if len(bases) != 1:
+        raise UrdfError(f'URDF {source}: {len(bases)} root links {bases}: a robot is one tree')
+    load = source
+    if changed:
+        data = ET.tostring(root, encoding='unicode')
+        digest = hashlib.sha1(data.encode()).hexdigest()[:12]
+        load = _temp_dir() / f'{source.name.split(".")[0]}.{digest}.urdf'
+        if not load.exists():
+            load.write_text(data)
+    return UrdfInfo(source, load, root.get('name', source.stem), links, tuple(joints),
+                    bases[0], meshes)

@@ -132,7 +132,8 @@ def test_graph_checks_its_params_file_before_starting_anything(tmp_path, capsys)
 
 def test_cli_rejects_bad_options(capsys):
     for argv, words in ((['--steps', '0'], 'argument --steps: must be >= 1, got 0'),
-                        (['--robot', 'z'], "argument --robot: invalid choice: 'z'"),
+                        (['--robot', 'z'], "argument --robot: robot must be one of 'a', 'b', "
+                                           "'c' or a robot file"),
                         (['--algorithm', 'q'], "argument --algorithm: invalid choice: 'q'"),
                         (['--seed', 'x'], "argument --seed: expected a number, got 'x'"),
                         (['--domain', '233'], 'argument --domain: must be a ROS_DOMAIN_ID')):

@@ -1,5 +1,6 @@
 """RosRobotEnv: a Gymnasium env over the robot contract, against the simulator node."""
 import os
+import pathlib
 import signal
 import sys
 import time
@@ -29,7 +30,11 @@ def ros_env(robot='a', **kw):
     return RosRobotEnv(robot, **kw)
 
 
-@pytest.mark.parametrize('robot', ['a', 'c'])
+EXAMPLE = str(pathlib.Path(__file__).resolve().parents[1] / 'examples' / 'hexapod.yaml')
+
+
+# The example hexapod: a user's robot file (xacro, package:// meshes) through the simulator node.
+@pytest.mark.parametrize('robot', ['a', 'c', EXAMPLE])
 def test_rewards_equal_the_in_process_env_for_the_same_seed_and_actions(domain, robot):
     env, ref = ros_env(robot, seed=0, log_dir=domain), CrawlerEnv(robot)
     try:

@@ -153,7 +153,8 @@ def one_line(argv):
 
 
 def test_bad_input_is_one_line_and_exit_2(tmp_path):
-    assert "argument --robot: invalid choice: 'z'" in one_line(['--robot', 'z', '--rrd', 'x'])
+    assert "argument --robot: robot must be one of 'a', 'b', 'c' or a robot file" in one_line(
+        ['--robot', 'z', '--rrd', 'x'])
     with socket.socket() as busy:
         busy.bind(('127.0.0.1', 0))
         busy.listen()

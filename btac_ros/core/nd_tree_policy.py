@@ -47,13 +47,15 @@ from btac_ros.core.validation import as_rng, check_action, check_features, check
 LAYOUTS = ('alternating', 'sequential', 'factored')
 MAX_ENUMERATED_ACTIONS = 1 << 20  # ``probs`` lists every action only up to this many
 STORES = ('auto', 'dense', 'sparse')
-DENSE_STORE_MAX_ENTRIES = 1 << 17
-"""'auto' picks the dense store up to this many rows x features (1 MB per array). Its trace
+DENSE_STORE_MAX_ENTRIES = 1 << 19
+"""'auto' picks the dense store up to this many rows x features (4 MB per array). Its trace
 steps are dense passes over the live rows (every row once the traces have spread): about ten
 times cheaper per entry than the sparse store's indexed updates of its live traces, but they
 grow with the tree, the sparse store's with the live traces only. The factored trees at N = 8
-cost about the same step in both stores with the 'hashed' coder (56 x 4096 entries, sparse
-here) and far less in the dense one with the 'pairs' coder (56 x 1820 entries, dense here)."""
+cost about the same step in both stores with the 'hashed' coder (56 x 4096 entries) and far
+less in the dense one with the 'pairs' coder (56 x 1820 entries); at N = 12 with 'pairs' (84 x
+4290 entries, the example hexapod of docs/your_robot.md) the dense store saves about a ninth
+of a ``btac robot`` step (benchmarks/bench_robot_file.py)."""
 
 
 def _depth(n):

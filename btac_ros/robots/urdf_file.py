@@ -172,6 +172,9 @@ def read_urdf(path, packages=None):
         raise UrdfError(f'URDF {source}: {len(bases)} root links {bases}: a robot is one tree')
     load = source
     if changed:
+        # One element per line: PyBullet misreads mesh paths on very long lines (a variant
+        # of a one-line xacro expansion failed to load).
+        ET.indent(root)
         data = ET.tostring(root, encoding='unicode')
         digest = hashlib.sha1(data.encode()).hexdigest()[:12]
         load = _temp_dir() / f'{source.name.split(".")[0]}.{digest}.urdf'

@@ -19,8 +19,18 @@ class ViewError(ValueError):
     """A bad view option or input; ``str()`` is one line."""
 
 
+def robot_option(text: str) -> str:
+    """Parse ``--robot``: a shipped name or a robot file (loaded: a bad one is one line)."""
+    from btac_ros.robots.models import model, spec
+    try:
+        model(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return spec(text)
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument('--robot', default='a',
+    parser.add_argument('--robot', default='a', type=robot_option,
                         help='the robot whose URDF is shown: a, b, c or a robot file (a)')
     parser.add_argument('--namespace', default='', metavar='NS',
                         help="the robot's namespace (default: none)")
@@ -57,12 +67,9 @@ def free_port() -> int:
 
 
 def robot_model(robot: str):
-    """Return (URDF path, joint names) of a robot: a name or a robot file (ViewError)."""
+    """Return (URDF path, joint names) of a robot: a name or a robot file."""
     from btac_ros.robots.models import model
-    try:
-        m = model(robot)
-    except ValueError as exc:
-        raise ViewError(f'--robot: {exc}') from None
+    m = model(robot)
     return m.urdf, m.joint_names
 
 

@@ -1,8 +1,8 @@
 <?xml version="1.0"?>
 <!-- An example robot for btac_ros (docs/your_robot.md): a printed hexapod with 12 hobby servos.
      Frame: x forward, y left, z up (REP-103); metres, kilograms, radians.
-     A hexagonal plate body (22 x 12 x 3 cm, meshes/body.obj) rests on four low-friction ball
-     skids. Each of the six legs (front, middle, rear on each side) has a hip servo that swings
+     A hexagonal plate body (22 x 12 x 3 cm, meshes/body.obj; a box of that size collides)
+     rests on four low-friction ball skids. Each of the six legs (front, middle, rear on each side) has a hip servo that swings
      it fore and aft about the vertical axis (positive = foot forward) and a knee servo that
      turns it about the fore-aft axis (positive = foot up); it ends in a rubber ball foot that
      just touches the floor at knee 0 while the body rests on its skids. The printed brackets
@@ -22,7 +22,8 @@
     <inertial><mass value="0.35"/>
       <inertia ixx="4.4625e-4" iyy="1.4379e-3" izz="1.8317e-3" ixy="0" ixz="0" iyz="0"/></inertial>
     <visual><geometry><mesh filename="${mesh}/body.obj"/></geometry><material name="grey"/></visual>
-    <collision><geometry><mesh filename="${mesh}/body.obj"/></geometry></collision>
+    <!-- A box for the plate's collisions: a third of the mesh hull's cost per step. -->
+    <collision><geometry><box size="0.22 0.12 0.03"/></geometry></collision>
     <xacro:macro name="skid" params="x y">
       <collision><origin xyz="${x} ${y} -0.019"/><geometry><sphere radius="0.004"/></geometry></collision>
     </xacro:macro>

@@ -79,12 +79,18 @@ class FloorCamera:
             self._plate(pb, cid, marker_id, FLOOR_MARKER_SIZE, [x, y, 0.0005])
         self._marker = self._plate(pb, cid, self.marker_id, self.marker_size, [0, 0, -1])
         # The marker lies on the top of the base's drawn boxes: the lower it sits, the less
-        # the body's rocking moves it (a base without boxes: above its collision shapes).
+        # the body's rocking moves it (a base without boxes: above its collision shapes),
+        # and above the collision shapes of any link fixed on the base (a battery on a user's
+        # robot) that would hide it.
         pos, _ = pb.getBasePositionAndOrientation(robot, physicsClientId=cid)
         tops = [shape[5][2] + shape[3][2] / 2
                 for shape in pb.getVisualShapeData(robot, physicsClientId=cid)
                 if shape[1] == -1 and shape[2] == pb.GEOM_BOX]
         top = max(tops) if tops else pb.getAABB(robot, -1, physicsClientId=cid)[1][2] - pos[2]
+        for j in range(pb.getNumJoints(robot, physicsClientId=cid)):
+            info = pb.getJointInfo(robot, j, physicsClientId=cid)
+            if info[2] == pb.JOINT_FIXED and info[16] == -1:
+                top = max(top, pb.getAABB(robot, j, physicsClientId=cid)[1][2] - pos[2])
         self._top = top + MARKER_LIFT
         self._world = self.sim.world
 

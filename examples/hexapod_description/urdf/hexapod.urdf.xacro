@@ -78,6 +78,7 @@
     <inertial><mass value="0.1"/>
       <inertia ixx="2.1e-5" iyy="5.4e-5" izz="6.7e-5" ixy="0" ixz="0" iyz="0"/></inertial>
     <visual><geometry><box size="0.08 0.05 0.02"/></geometry><material name="black"/></visual>
+    <collision><geometry><box size="0.08 0.05 0.02"/></geometry></collision>
   </link>
   <joint name="battery_mount" type="fixed">
     <parent link="body"/><child link="battery"/><origin xyz="0.02 0 0.025"/>

@@ -290,3 +290,24 @@ def test_btac_robot_on_a_robot_without_a_gait_says_no_gait(tmp_path, capsys):
     assert not any(r.startswith('arm,gait') for r in rows)
     assert any(r.startswith('arm,btac,0,30,') for r in rows)
     assert any(r.startswith('a,gait,0,30,') for r in rows)
+
+
+def test_the_wheel_odometry_and_camera_follow_a_user_robot_base():
+    import math
+    from btac_ros.robots.camera import FloorCamera
+    from btac_ros.robots.camera_layout import MARKER_ID
+    from btac_ros.vision.floor_tracker import FloorTracker
+    m = model(EXAMPLE)
+    with CrawlerSim(EXAMPLE) as sim:
+        camera = FloorCamera(sim)
+        camera.render()
+        tracker = FloorTracker(camera.K, camera.floor_markers, MARKER_ID,
+                               camera.marker_pose()[0][2])
+        for pose in m.gait * 5:   # about 25 cm: still inside the camera area
+            sim.step_period(sim.index_angles(pose))
+        (x, y, _), _, _, _ = sim.odometry()
+        wheel_m = sim.encoder_count() * sim.wheel.metres_per_pulse
+        assert x > 0.1 and wheel_m == pytest.approx(math.hypot(x, y), rel=0.1)
+        found = tracker.track(camera.render())   # the marker rides above the battery
+        assert found is not None, tracker.problem
+        assert math.hypot(found[0] - x, found[1] - y) < 0.005

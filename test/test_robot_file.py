@@ -42,10 +42,11 @@ def arm_urdf(mesh_uri, effort=100, velocity=100, extra=''):
 
 
 def write_robot(folder, urdf_name, urdf_text, **keys):
-    """Write a URDF and its robot file (joint1, joint2, limits +-0.5 unless given)."""
+    """Write a URDF (None: it is there) and its robot file (joint1, joint2, limits +-0.5)."""
     folder.mkdir(parents=True, exist_ok=True)
     (folder / urdf_name).parent.mkdir(parents=True, exist_ok=True)
-    (folder / urdf_name).write_text(urdf_text)
+    if urdf_text is not None:
+        (folder / urdf_name).write_text(urdf_text)
     data = {'name': 'arm', 'urdf': urdf_name, 'joints': ['joint1', 'joint2'],
             'joint_low': [-0.5, -0.5], 'joint_high': [0.5, 0.5], 'max_speed': 2.5,
             'max_torque': 0.3}
@@ -311,3 +312,26 @@ def test_the_wheel_odometry_and_camera_follow_a_user_robot_base():
         found = tracker.track(camera.render())   # the marker rides above the battery
         assert found is not None, tracker.problem
         assert math.hypot(found[0] - x, found[1] - y) < 0.005
+
+
+def test_xacro_find_resolves_the_robot_files_packages_and_its_own(tmp_path):
+    desc = tmp_path / 'desc'
+    (desc / 'urdf').mkdir(parents=True)
+    (desc / 'package.xml').write_text('<package format="3"><name>arm_desc</name></package>')
+    parts = tmp_path / 'parts'
+    parts.mkdir()
+    import xml.etree.ElementTree as ET
+    root = ET.parse(A_URDF).getroot()
+    body = root.find("link[@name='body']")
+    rest = ''.join(ET.tostring(e, encoding='unicode') for e in root if e is not body)
+    wrap = '<robot xmlns:xacro="http://www.ros.org/wiki/xacro">{}</robot>'.format
+    (parts / 'body.xacro').write_text(wrap(ET.tostring(body, encoding='unicode')))
+    (desc / 'urdf' / 'rest.xacro').write_text(wrap(rest))
+    (desc / 'urdf' / 'arm.urdf.xacro').write_text(
+        '<robot name="arm" xmlns:xacro="http://www.ros.org/wiki/xacro">'
+        '<xacro:include filename="$(find parts)/body.xacro"/>'
+        '<xacro:include filename="$(find arm_desc)/urdf/rest.xacro"/></robot>')
+    path = write_robot(tmp_path, 'desc/urdf/arm.urdf.xacro', None, packages={'parts': 'parts'})
+    assert model(path).joint_names == ('joint1', 'joint2')
+    import os
+    assert 'btac_ament_' not in os.environ.get('AMENT_PREFIX_PATH', '')

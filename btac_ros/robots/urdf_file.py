@@ -10,8 +10,10 @@ file that PyBullet loads. A URDF that needs no change is loaded as it is.
 folder above the URDF that holds a ``package.xml`` naming NAME (as a ROS workspace would).
 """
 import atexit
+import contextlib
 from dataclasses import dataclass
 import hashlib
+import os
 import pathlib
 import shutil
 import tempfile
@@ -78,16 +80,59 @@ def _float(element, key):
     return None if value is None else float(value)
 
 
-def expand(path):
-    """Return the URDF text of ``path``: the file itself, or its xacro expansion."""
+def _own_package(folder):
+    """Return (name, folder) of the nearest package.xml at or above ``folder``, or None."""
+    for parent in (folder, *folder.parents):
+        manifest = parent / 'package.xml'
+        if manifest.is_file():
+            try:
+                name = ET.parse(manifest).getroot().findtext('name')
+            except ET.ParseError:
+                return None
+            return (name.strip(), parent) if name else None
+    return None
+
+
+@contextlib.contextmanager
+def _ament_prefix(packages):
+    """Let xacro's ``$(find NAME)`` see ``packages`` ({NAME: folder}): a temporary ament index.
+
+    The layout ament_index_python reads: ``share/ament_index/resource_index/packages/NAME``
+    and ``share/NAME`` (here a link to the folder), first on AMENT_PREFIX_PATH.
+    """
+    with tempfile.TemporaryDirectory(prefix='btac_ament_') as prefix:
+        index = pathlib.Path(prefix) / 'share' / 'ament_index' / 'resource_index' / 'packages'
+        index.mkdir(parents=True)
+        for name, folder in packages.items():
+            (index / name).touch()
+            (pathlib.Path(prefix) / 'share' / name).symlink_to(pathlib.Path(folder).resolve())
+        saved = os.environ.get('AMENT_PREFIX_PATH')
+        os.environ['AMENT_PREFIX_PATH'] = os.pathsep.join(filter(None, (prefix, saved)))
+        try:
+            yield
+        finally:
+            if saved is None:
+                os.environ.pop('AMENT_PREFIX_PATH')
+            else:
+                os.environ['AMENT_PREFIX_PATH'] = saved
+
+
+def expand(path, packages=None):
+    """Return the URDF text of ``path``: the file itself, or its xacro expansion.
+
+    xacro's ``$(find NAME)`` resolves through ``packages`` and the package.xml above the file.
+    """
     path = pathlib.Path(path)
     if not path.is_file():
         raise UrdfError(f'URDF file not found: {path}')
     if path.suffix not in XACRO_SUFFIXES:
         return path.read_text()
     import xacro
+    known = dict(filter(None, [_own_package(path.resolve().parent)]))
+    known.update(packages or {})
     try:
-        return xacro.process_file(str(path)).toxml()
+        with _ament_prefix(known):
+            return xacro.process_file(str(path)).toxml()
     except Exception as exc:  # xacro raises its own, XML and name errors: its message counts
         raise UrdfError(f'xacro {path}: {" ".join(str(exc).split())}') from None
 
@@ -130,7 +175,7 @@ def read_urdf(path, packages=None):
     """Return the :class:`UrdfInfo` of a URDF or xacro file (UrdfError: one line)."""
     source = pathlib.Path(path).resolve()
     packages = {k: pathlib.Path(v) for k, v in (packages or {}).items()}
-    text = expand(source)
+    text = expand(source, packages)
     try:
         root = ET.fromstring(text)
     except ET.ParseError as exc:

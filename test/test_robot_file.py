@@ -137,7 +137,10 @@ def test_fixed_and_continuous_joints_are_skipped_by_init_and_not_driven(tmp_path
 
 
 def test_limits_come_from_the_urdf_with_one_placeholder_warning_each(tmp_path):
-    path = write_robot(tmp_path, 'arm.urdf', arm_urdf(str(tmp_path / 'm.stl')),
+    tag = ('<link name="tag"><visual><geometry><sphere radius="0.01"/></geometry></visual>'
+           '</link><joint name="tag_mount" type="fixed"><parent link="body"/>'
+           '<child link="tag"/></joint>')
+    path = write_robot(tmp_path, 'arm.urdf', arm_urdf(str(tmp_path / 'm.stl'), extra=tag),
                        joint_low=None, joint_high=None, max_speed=None, max_torque=None)
     box_stl(tmp_path / 'm.stl')
     warnings = []
@@ -146,6 +149,9 @@ def test_limits_come_from_the_urdf_with_one_placeholder_warning_each(tmp_path):
     speed = [w for w in warnings if 'max_speed 100 ' in w]
     torque = [w for w in warnings if 'max_torque 100 ' in w]
     assert len(speed) == len(torque) == 1 and 'fusion2urdf' in speed[0]
+    assert [w for w in warnings if 'no <inertial>' in w] == [
+        f"URDF {path.parent / 'arm.urdf'}: link 'tag' has no <inertial>: PyBullet gives it a "
+        'default mass and inertia']
 
 
 def test_urdf_limits_are_read(tmp_path):

@@ -65,3 +65,5 @@ servo_driver:
     on_timeout: hold
     # angles in rad for start-up and shutdown, per joint; empty: start in the middle of the range, full off on shutdown
     rest_pose: []
+    # configure and activate at start; false: a managed node that waits in unconfigured for ~/change_state
+    autostart: true

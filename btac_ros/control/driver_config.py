@@ -91,6 +91,8 @@ class ServoDriverConfig:
                                       '(PWM full off, servos limp) until the next command')
     rest_pose: tuple = setting((), 'angles in rad for start-up and shutdown, per joint; empty: '
                                    'start in the middle of the range, full off on shutdown')
+    autostart: bool = setting(True, 'configure and activate at start; false: a managed node '
+                                    'that waits in unconfigured for ~/change_state')
 
     def __post_init__(self):
         check(self.hardware in HARDWARE, 'hardware',

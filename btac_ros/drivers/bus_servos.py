@@ -5,9 +5,10 @@ The joints of a :class:`ServoDriverConfig` with ``hardware: feetech | dynamixel`
 
 * Calibration: an angle is linear in the servo's ticks through (joint_low, ticks_low) and
   (joint_high, ticks_high); ``ticks_high < ticks_low`` is a reversed servo.
-* Start: read every present position (a servo that does not answer is a StartupError naming
-  its id), write it back as the goal in one sync write, set the torque limit, and only then
-  enable torque: nothing moves before the first command.
+* Configure (the constructor): read every present position (a servo that does not answer is
+  a StartupError naming its id). Start (:meth:`BusServos.start`): write it back as the goal
+  in one sync write, set the torque limit, and only then enable torque: nothing moves before
+  the first command.
 * :meth:`BusServos.command`: NaN, inf or the wrong length write nothing and are counted;
   targets outside [joint_low, joint_high] are clamped and counted; the goals of every servo
   not in hold go out in one sync write.
@@ -59,13 +60,20 @@ class BusServos(ServoGroup):
         if missing:
             raise StartupError('ids', f'servo {", ".join(map(str, missing))} does not answer '
                                f'on {cfg.port} at {cfg.baudrate} baud (btac servos scan)')
-        goals = {i: present[i][0] for i in self.ids}
-        bus.write_goals(goals)
-        bus.write_torque_limit(self.ids, cfg.torque_limit)
-        bus.set_torque(self.ids, True)
-        self.goals = goals
+        self.goals = {i: present[i][0] for i in self.ids}
         self.state = self._joint_state(present)
         self.angles = list(self.state[0])
+        self.relaxed = True  # torque is off until start
+
+    def start(self, now):
+        """Goal = the present position (read again), torque limit, then torque on."""
+        present = self.bus.read_present(self.ids)
+        self.goals.update({i: present[i][0] for i in self.ids if i in present})
+        self.bus.write_goals({i: g for i, g in self.goals.items() if i not in self.held})
+        self.bus.write_torque_limit(self.ids, self.cfg.torque_limit)
+        self.bus.set_torque([i for i in self.ids if i not in self.held], True)
+        self.relaxed = self.timed_out = False
+        self.last_command = now
 
     # -- calibration ----------------------------------------------------------------------
     def to_ticks(self, j, angle):

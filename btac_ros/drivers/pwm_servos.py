@@ -34,7 +34,13 @@ class Servos(ServoGroup):
         super().__init__(cfg, now, I2C_ERRORS)
         self.board = board
         self.angles = list(cfg.start_pose)
-        self._write(self.angles)
+        self.relaxed = True  # every channel off (the board's start) until start
+
+    def start(self, now):
+        """Drive every joint to the start pose (``rest_pose``, or the middle of its range)."""
+        self._write(self.angles if self.commands else list(self.cfg.start_pose))
+        self.relaxed = self.timed_out = False
+        self.last_command = now
 
     def _write(self, angles):
         cfg = self.cfg

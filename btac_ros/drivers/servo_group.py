@@ -36,6 +36,15 @@ class ServoGroup:
         """Let every servo go limp until the next command."""
         raise NotImplementedError
 
+    def start(self, now):
+        """Take the servos (the lifecycle's activate): they hold their start pose."""
+        raise NotImplementedError
+
+    def stop(self):
+        """Let go (the lifecycle's deactivate): hold the targets or relax, as ``on_timeout``."""
+        if self.cfg.on_timeout == 'relax':
+            self.relax()
+
     def command(self, data, now):
         """Apply one command (target angles in rad, in ``joints`` order); return a problem.
 

@@ -13,6 +13,11 @@ def profile(qos):
                       else ReliabilityPolicy.BEST_EFFORT)
 
 
+def topic_qos(topic):
+    """Return the rclpy QoSProfile of a contract topic: its ``Topic.qos``."""
+    return profile(topic.qos)
+
+
 SENSOR_QOS = profile(contract.SENSOR)
 RELIABLE_QOS = profile(contract.RELIABLE)
 CLOCK_QOS = profile(contract.CLOCK_READER)

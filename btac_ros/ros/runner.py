@@ -58,11 +58,12 @@ def say_while_waiting(node, wrapper):
     node.create_timer(WAIT_NOTICE, notice, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
 
-def run_node(argv, name, params, config_cls, build, prog, summary):
+def run_node(argv, name, params, config_cls, build, prog, summary, make_node=None):
     """Shared main of the nodes: --help, rclpy init, config errors as one line, spin, close.
 
     ``summary`` is the one-line description ``--help`` prints (a string, not a docstring:
-    ``python -OO`` drops those).
+    ``python -OO`` drops those). ``make_node(name)``: the node to create (default
+    ``rclpy.create_node``; the driver's is a lifecycle node).
     """
     from btac_ros.ros.params import declare, help_text, wants_help
     if wants_help(argv[1:]):
@@ -80,7 +81,7 @@ def run_node(argv, name, params, config_cls, build, prog, summary):
     rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     node = wrapper = None
     try:
-        node = rclpy.create_node(name)
+        node = (make_node or rclpy.create_node)(name)
         try:
             cfg = from_values(config_cls, declare(node, params))
             wrapper = build(node, cfg)

@@ -30,7 +30,15 @@ THROTTLE = 5.0
 
 
 class ServoDriverNode:
-    """The driver: a thin ROS shell around :class:`btac_ros.drivers.pwm_servos.Servos`."""
+    """The driver: a thin ROS shell around :class:`btac_ros.drivers.pwm_servos.Servos`.
+
+    A managed (lifecycle) node, as ros2_control's hardware and most ROS 2 drivers are:
+    configure opens the port or board and the encoder and reads the present positions;
+    activate takes the servos (goal = present, torque on) and publishes; deactivate holds or
+    relaxes as ``on_timeout`` says and stops publishing; cleanup closes; shutdown, from any
+    state, lets go (torque off, rest pose or full off) and closes. ``autostart`` goes through
+    to active at start.
+    """
 
     def __init__(self, node, cfg):
         from rclpy.clock import Clock, ClockType
@@ -38,55 +46,97 @@ class ServoDriverNode:
         from std_msgs.msg import Float64MultiArray, Int32
         from std_srvs.srv import Trigger
         from btac_ros.ros.diagnostics import DiagnosticsPublisher
-        from btac_ros.ros.qos import RELIABLE_QOS, SENSOR_QOS
+        from btac_ros.ros.qos import topic_qos
 
         self.node = node
         self.cfg = cfg
         self.log = node.get_logger()
         self.done = False
-        self.servos = self.bus = self.encoder = None
-        # The servo port or board first (what a person checks first), then the encoder;
-        # torque comes on only once both are open, so an encoder fault leaves the servos be.
-        try:
-            if cfg.bus:
-                self.bus = open_servo_bus(cfg)
-            else:
-                self.bus = open_bus(cfg)
-                board = open_board(cfg, self.bus)
-            self.encoder = open_encoder(cfg)
-            if cfg.bus:
-                self.servos = BusServos(cfg, self.bus, time.monotonic())
-            else:
-                self.servos = Servos(cfg, board, time.monotonic())
-        except Exception:
-            self._close_hardware()
-            raise
+        self.active = False
+        self.servos = self.bus = self.encoder = self.board = None
+        self.startup_error = None
         self._resets_seen = 0
         self._counted = 0
         self._js = JointState()
         self._js.name = list(cfg.joints)
         self._enc = Int32()
-        self.pub_js = node.create_publisher(JointState, c.JOINT_STATES.name, SENSOR_QOS)
-        self.pub_enc = node.create_publisher(Int32, c.WHEEL_ENCODER.name, SENSOR_QOS)
+        self.pub_js = node.create_publisher(JointState, c.JOINT_STATES.name,
+                                            topic_qos(c.JOINT_STATES))
+        self.pub_enc = node.create_publisher(Int32, c.WHEEL_ENCODER.name,
+                                             topic_qos(c.WHEEL_ENCODER))
         self.diagnostics = DiagnosticsPublisher(node, NAME, self.status)
         node.create_subscription(Float64MultiArray, c.COMMANDS.name, self._on_command,
-                                 RELIABLE_QOS)
+                                 topic_qos(c.COMMANDS))
         node.create_service(Trigger, c.RELAX, self._srv_relax)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         node.create_timer(1.0 / cfg.publish_rate, self._on_tick, clock=steady)
+
+    # -- the lifecycle's transitions (rclpy.lifecycle calls them; True = success) ----------
+    def configure(self):
+        """Open the servo port or board first (what a person checks first), then the encoder.
+
+        Torque stays off: the servos are only read. An error is kept in ``startup_error``.
+        """
+        cfg = self.cfg
+        try:
+            if cfg.bus:
+                self.bus = open_servo_bus(cfg)
+            else:
+                self.bus = open_bus(cfg)
+                self.board = open_board(cfg, self.bus)
+            self.encoder = open_encoder(cfg)
+            if cfg.bus:
+                self.servos = BusServos(cfg, self.bus, time.monotonic())
+            else:
+                self.servos = Servos(cfg, self.board, time.monotonic())
+        except Exception as exc:
+            self._close_hardware()
+            self.startup_error = exc
+            if not cfg.autostart:  # else the start-up's one line says it
+                self.log.error(f'configure failed: {exc}')
+            return False
+        self.startup_error = None
+        return True
+
+    def activate(self):
+        """Take the servos (goal = present, torque on, or the start pose) and publish."""
+        cfg = self.cfg
+        self.servos.start(time.monotonic())
+        self.active = True
         if cfg.bus:
             self.log.info(f'{len(cfg.joints)} {cfg.hardware} servos {list(cfg.ids)} '
                           f'({", ".join(sorted(set(cfg.models)))}) on {cfg.port} at '
                           f'{cfg.baudrate} baud, torque on at their present positions; '
                           f'encoder {cfg.encoder}')
         else:
-            frequency = actual_frequency(board.pre_scale)
+            frequency = actual_frequency(self.board.pre_scale)
             self.log.info(f'{len(cfg.joints)} servos on channels {list(cfg.channels)} of the '
                           f'{cfg.hardware} board at 0x{cfg.i2c_address:02x}, PWM '
-                          f'{frequency:.2f} Hz (PRE_SCALE {board.pre_scale}); encoder '
+                          f'{frequency:.2f} Hz (PRE_SCALE {self.board.pre_scale}); encoder '
                           f'{cfg.encoder}')
+        return True
+
+    def deactivate(self):
+        """Stop publishing and taking commands; hold or relax as ``on_timeout`` says."""
+        self.active = False
+        self.servos.stop()
+        self.log.info(f'deactivated: servos {"relaxed" if self.servos.relaxed else "holding"}')
+        return True
+
+    def cleanup(self):
+        """Close the port or board and the encoder (torque is off or held as deactivate left)."""
+        self._close_hardware(let_go=False)
+        return True
+
+    def shutdown(self):
+        """From any state: torque off (rest pose or full off on a board), then close."""
+        self.active = False
+        self.close()
+        return True
 
     def _on_command(self, msg):
+        if not self.active:
+            return  # an inactive driver takes no command
         problem = self.servos.command(msg.data, time.monotonic())
         if problem is not None:
             self.log.warning(f'command {problem}: {len(msg.data)} values '
@@ -95,6 +145,9 @@ class ServoDriverNode:
 
     def _srv_relax(self, request, response):
         """Relax (an e-stop): torque off on a bus, PWM full off on a board, until a command."""
+        if self.servos is None:
+            response.success, response.message = False, 'not configured: no servos to relax'
+            return response
         self.servos.relax()
         self.log.warning('relaxed on request: servos limp until the next command')
         self.diagnostics.publish()
@@ -102,6 +155,8 @@ class ServoDriverNode:
         return response
 
     def _on_tick(self):
+        if not self.active:
+            return
         if self.servos.check_timeout(time.monotonic()):
             what = 'servos relaxed' if self.cfg.on_timeout == 'relax' \
                 else 'holding the targets'
@@ -145,6 +200,10 @@ class ServoDriverNode:
 
     def status(self):
         """Return the driver's Status for /diagnostics."""
+        if not self.active:
+            state = 'inactive' if self.servos is not None else 'unconfigured'
+            return Status('WARN', f'{state}: not driving the servos (~/change_state)',
+                          {'hardware': self.cfg.hardware})
         counters = {**self.servos.counters, **self.encoder.counters}
         grew, self._counted = sum(counters.values()) > self._counted, sum(counters.values())
         silent, held = getattr(self.servos, 'silent', ()), getattr(self.servos, 'held', {})
@@ -170,25 +229,31 @@ class ServoDriverNode:
 
     def waiting(self):
         """Return what the driver waits for: the first command (it holds until then)."""
+        if not self.active:
+            return ['~/change_state to active']
         if self.servos.commands:
             return []
         return [f'commands on {c.COMMANDS.name} '
                 f'({self.node.count_publishers(c.COMMANDS.name)} publisher(s))']
 
-    def _close_hardware(self):
-        if self.servos is not None:
+    def _close_hardware(self, let_go=True):
+        if self.servos is not None and let_go:
             self.servos.close()
-        if self.bus is not None:
-            self.bus.close()
-        if self.encoder is not None:
-            self.encoder.close()
+        for part in (self.bus, self.encoder):
+            if part is not None:
+                part.close()
+        self.servos = self.bus = self.encoder = self.board = None
 
     def close(self):
-        """Shutdown: rest pose or full off, then release the bus and the encoder."""
+        """Shutdown: rest pose or full off (torque off on a bus), then release the ports."""
+        if self.servos is None:
+            self._close_hardware()
+            return
+        commands = self.servos.commands
         self._close_hardware()
         what = 'torque off' if self.cfg.bus else f'rest pose {list(self.cfg.rest_pose)}' \
             if self.cfg.rest_pose else 'full off'
-        self.log.info(f'stopped after {self.servos.commands} commands: servos {what}')
+        self.log.info(f'stopped after {commands} commands: servos {what}')
 
 
 SUMMARY = ('Hobby-servo driver: PCA9685 board over I2C, or Feetech / Dynamixel serial-bus '
@@ -196,14 +261,54 @@ SUMMARY = ('Hobby-servo driver: PCA9685 board over I2C, or Feetech / Dynamixel s
 
 
 def make(node, cfg):
-    """Return the driver node's shell on ``node``."""
-    return ServoDriverNode(node, cfg)
+    """Return the driver node's shell on lifecycle ``node``; autostart: through to active."""
+    shell = ServoDriverNode(node, cfg)
+    node.shell = shell
+    if cfg.autostart:
+        node.trigger_configure()
+        if shell.startup_error is not None:
+            shell.close()
+            raise shell.startup_error
+        node.trigger_activate()
+    return shell
+
+
+def lifecycle_node(name):
+    """Return the managed node whose transitions call its ``shell`` (a ServoDriverNode)."""
+    from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
+
+    def result(ok):
+        return TransitionCallbackReturn.SUCCESS if ok else TransitionCallbackReturn.FAILURE
+
+    class DriverNode(LifecycleNode):
+        shell = None
+
+        def on_configure(self, state):
+            return result(self.shell.configure())
+
+        def on_activate(self, state):
+            return result(self.shell.activate())
+
+        def on_deactivate(self, state):
+            return result(self.shell.deactivate())
+
+        def on_cleanup(self, state):
+            return result(self.shell.cleanup())
+
+        def on_shutdown(self, state):
+            return result(self.shell.shutdown())
+
+        def on_error(self, state):
+            return result(self.shell.shutdown())
+
+    return DriverNode(name)
 
 
 def main(argv=None):
     from btac_ros.ros.runner import run_node
     argv = sys.argv if argv is None else argv
-    return run_node(argv, NAME, PARAMS, ServoDriverConfig, make, NAME, SUMMARY)
+    return run_node(argv, NAME, PARAMS, ServoDriverConfig, make, NAME, SUMMARY,
+                    make_node=lifecycle_node)
 
 
 if __name__ == '__main__':

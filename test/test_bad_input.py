@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from btac_ros.control.learner_config import LearnerConfig
+from btac_ros.control import contract as c
 from ros_helpers import fresh_domain, InProcess, wait_for
 
 pytestmark = pytest.mark.timeout(60)
@@ -25,12 +26,12 @@ def graph():
         sim = g.node('fake_sim')
         g.learner = learner
         g.commands, g.diags = [], []
-        g.pub_js = sim.create_publisher(JointState, 'joint_states', RELIABLE_QOS)
-        g.pub_enc = sim.create_publisher(Int32, 'wheel_encoder', RELIABLE_QOS)
+        g.pub_js = sim.create_publisher(JointState, c.JOINT_STATES.name, RELIABLE_QOS)
+        g.pub_enc = sim.create_publisher(Int32, c.WHEEL_ENCODER.name, RELIABLE_QOS)
         sub_cmd = sim.create_subscription(Float64MultiArray,
-                                          'forward_position_controller/commands',
+                                          c.COMMANDS.name,
                                           g.commands.append, RELIABLE_QOS)
-        sim.create_subscription(DiagnosticArray, '/diagnostics', g.diags.append, 10)
+        sim.create_subscription(DiagnosticArray, c.DIAGNOSTICS.name, g.diags.append, 10)
         g.JointState, g.Int32 = JointState, Int32
         g.wait_matched(g.pub_js, g.pub_enc, sub_cmd, learner.sub_js, learner.sub_enc,
                        learner.pub_cmd)

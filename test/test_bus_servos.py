@@ -43,7 +43,9 @@ def flush(bus):
 
 def start(rig):
     server, cfg, bus = rig
-    return BusServos(cfg, bus, 0.0)
+    servos = BusServos(cfg, bus, 0.0)
+    servos.start(0.0)
+    return servos
 
 
 def test_start_writes_the_present_positions_as_goals_before_torque_on(rig):
@@ -58,13 +60,18 @@ def test_start_writes_the_present_positions_as_goals_before_torque_on(rig):
         return real(ids, on)
 
     bus.set_torque = set_torque
-    servos = BusServos(cfg, bus, 0.0)
+    servos = BusServos(cfg, bus, 0.0)          # configure: read only, nothing written
     flush(bus)
-    assert seen == [(True, [1500, 2500], [False, False])]  # goals = present, torque still off
+    assert seen == [] and not any(s.torque for s in server.servos.values())
+    server.servos[2].set_present(2600)         # moved by hand before activate
+    servos.start(0.0)
+    flush(bus)
+    assert seen == [(True, [1500, 2600], [False, False])]  # goals = present, torque still off
     assert all(s.torque for s in server.servos.values())
     # Measured through the calibration, both ways: 1500 ticks is -0.25 rad on joint 1; on the
     # reversed joint 2, 2500 ticks is -0.25 rad too.
     assert servos.angles == pytest.approx([-0.25, -0.25])
+    assert servos.goals == {1: 1500, 2: 2600}
 
 
 def test_commands_go_through_the_calibration_both_ways_in_one_sync_write(rig):

@@ -12,6 +12,7 @@ from btac_ros import cli
 from btac_ros.control import driver_checks as dc
 from btac_ros.control.encoder import wrap_difference
 from btac_ros.experiments import check_driver_cli as cd
+from btac_ros.control import contract as c
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 FAKE = ROOT / 'test' / 'fake_drivers.py'
@@ -292,7 +293,7 @@ def test_the_simulators_odometry_is_checked_as_the_progress_topic(reports):
     status, rows, out = reports['odometry']
     assert status == 0, out
     assert {'odom rate', 'odom publishers', 'odom stamped', 'odom moves'} <= set(rows), out
-    assert not any(name.startswith('wheel_encoder') for name in rows), out
+    assert not any(name.startswith(c.WHEEL_ENCODER.name) for name in rows), out
     assert all(result == 'PASS' for result, _ in rows.values()), out
     assert "frame 'odom'" in rows['odom stamped'][1]
 

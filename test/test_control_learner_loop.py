@@ -8,6 +8,7 @@ from btac_ros.control.learner_config import LearnerConfig
 from btac_ros.control.learner_loop import LearnerLoop, PERIOD_PREFIX
 from btac_ros.control.lockstep import make_tag, WHEEL_JOINT
 from btac_ros.control.status import Throttle
+from btac_ros.control import contract as c
 
 JOINTS = ['joint1', 'joint2']
 
@@ -192,8 +193,8 @@ def test_the_summary_counts_what_the_run_did(mode):
 
 def test_realtime_learns_from_the_newest_pose_and_counts_a_stale_one():
     from btac_ros.control.progress import Pose
-    loop, sent, learned, _ = realtime(progress_source='pose', progress_unit=0.001)
-    assert set(loop.watchdog.last) == {'joint_states', 'pose'}
+    loop, sent, learned, _ = realtime(progress_source=c.POSE.name, progress_unit=0.001)
+    assert set(loop.watchdog.last) == {c.JOINT_STATES.name, c.POSE.name}
     for k, x in enumerate((0.0, 0.003)):
         t = k * 0.2
         loop.joint_state(t, int(t * NS), JOINTS, [0.0, 0.0])
@@ -207,7 +208,7 @@ def test_realtime_learns_from_the_newest_pose_and_counts_a_stale_one():
 
 def test_lockstep_answers_an_observation_whose_pose_never_comes():
     from btac_ros.control.progress import Pose
-    loop, sent, learned, _ = make(progress_source='pose', resend_timeout=0.2)
+    loop, sent, learned, _ = make(progress_source=c.POSE.name, resend_timeout=0.2)
     loop.ready = True
     for k in range(2):
         loop.joint_state(k * 0.1, k * NS, JOINTS, [0.0, 0.0])
@@ -222,7 +223,7 @@ def test_lockstep_answers_an_observation_whose_pose_never_comes():
 
 
 def test_lockstep_waits_for_the_first_pose_however_long_it_takes():
-    loop, sent, _, _ = make(progress_source='pose', resend_timeout=0.2)
+    loop, sent, _, _ = make(progress_source=c.POSE.name, resend_timeout=0.2)
     loop.ready = True
     loop.joint_state(0.0, 0, JOINTS, [0.0, 0.0])       # the pose stream not matched yet
     loop.watch(5.0, False)

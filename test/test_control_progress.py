@@ -7,11 +7,12 @@ from btac_ros.control import progress as pg
 from btac_ros.control.controller import LearningController
 from btac_ros.control.learner_config import LearnerConfig, PULSE_M
 from btac_ros.control.lockstep import ObservationPairer
+from btac_ros.control import contract as c
 
 NS = 10**9
 
 
-def pose(t, x, y, yaw=0.0, frame='odom'):
+def pose(t, x, y, yaw=0.0, frame=c.ODOM_FRAME):
     return pg.Pose(int(t * NS), frame, x, y, yaw)
 
 
@@ -124,7 +125,7 @@ def test_bad_progress_settings_name_the_field(field, value):
 
 def test_the_progress_topic_defaults_to_the_contracts():
     assert LearnerConfig().progress_topic_name is None
-    assert LearnerConfig(progress_source='odometry').progress_topic_name == 'odom'
-    assert LearnerConfig(progress_source='pose').progress_topic_name == 'pose'
-    assert LearnerConfig(progress_source='pose', progress_topic='mocap/robot1'
+    assert LearnerConfig(progress_source='odometry').progress_topic_name == c.ODOM.name
+    assert LearnerConfig(progress_source=pg.POSE).progress_topic_name == c.POSE.name
+    assert LearnerConfig(progress_source=pg.POSE, progress_topic='mocap/robot1'
                          ).progress_topic_name == 'mocap/robot1'

@@ -8,6 +8,7 @@ import time
 import pytest
 
 from btac_ros.drivers import gamepad as pad_io
+from btac_ros.control import contract as c
 from ros_helpers import child_env, fresh_domain, InProcess, wait_for
 
 pytestmark = pytest.mark.timeout(120)
@@ -121,7 +122,7 @@ def test_the_keyboard_node_publishes_joy_from_a_terminal(tmp_path):
     domain = fresh_domain()
     g = InProcess(domain)
     got = []
-    sub = g.node('listener').create_subscription(Joy, 'joy', got.append, RELIABLE_QOS)
+    sub = g.node('listener').create_subscription(Joy, c.JOY.name, got.append, RELIABLE_QOS)
     master, slave = os.openpty()
     proc = subprocess.Popen([sys.executable, '-m', 'btac_ros.ros.gamepad_node', '--ros-args',
                              '-p', 'keyboard:=true'], stdin=slave, stdout=subprocess.PIPE,
@@ -134,7 +135,7 @@ def test_the_keyboard_node_publishes_joy_from_a_terminal(tmp_path):
         os.write(master, b'b')
         wait_for(lambda: len(got) >= 2, 10, g.spin, 'two joy messages')
         assert [m.buttons[1] for m in got[:2]] == [1, 0] and len(got[0].axes) == 8
-        assert got[0].header.frame_id == 'joy' and got[0].header.stamp.sec > 0
+        assert got[0].header.frame_id == c.JOY.name and got[0].header.stamp.sec > 0
         os.write(master, b'r')                                     # RB held: autorepeat
         g.spin_for(0.6)
         held = [m for m in got[2:] if m.buttons[5] == 1]

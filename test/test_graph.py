@@ -13,6 +13,7 @@ from btac_ros.control.learner_config import LearnerConfig
 from btac_ros.control.controller import LearningController
 from btac_ros.robots.crawler import default_servo
 from btac_ros.experiments import graph
+from btac_ros.control import contract as c
 from ros_helpers import child_env, Children, fresh_domain, InProcess, node_argv, wait_for
 
 pytestmark = pytest.mark.timeout(120)
@@ -150,7 +151,7 @@ def test_simulator_stop_makes_the_learner_stale_then_it_recovers(tmp_path):
     kids = Children(child_env(domain, tmp_path), tmp_path)
     g = InProcess(domain)
     diags = []
-    g.node('watcher').create_subscription(DiagnosticArray, '/diagnostics', diags.append, 10)
+    g.node('watcher').create_subscription(DiagnosticArray, c.DIAGNOSTICS.name, diags.append, 10)
 
     def learner_status():
         for d in reversed(diags):

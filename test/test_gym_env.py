@@ -11,6 +11,7 @@ import pytest
 
 from btac_ros.control import processes
 from btac_ros.robots.envs import CrawlerEnv
+from btac_ros.control import contract as c
 from ros_helpers import child_env, fresh_domain, node_argv
 
 pytestmark = pytest.mark.timeout(180)
@@ -143,7 +144,7 @@ def test_a_stalled_simulator_truncates_with_stale_and_never_hangs(domain):
 
 def test_no_robot_is_a_timeout_that_names_the_topics(domain):
     start = time.monotonic()
-    with pytest.raises(TimeoutError, match='joint_states'):
+    with pytest.raises(TimeoutError, match=c.JOINT_STATES.name):
         ros_env('a', launch_simulator=False, start_timeout=1.0)
     assert time.monotonic() - start < 10.0
 

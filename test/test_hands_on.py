@@ -10,6 +10,7 @@ import pytest
 from btac_ros.control.learner_config import LearnerConfig
 from btac_ros.drivers.bus_server import BusServer, BusServo
 from btac_ros.experiments.hands_on import demonstrated_life
+from btac_ros.control import contract as c
 from ros_helpers import child_env, Children, fresh_domain, InProcess, node_argv, wait_for
 from test_servo_driver_node import full_off, read_log
 
@@ -29,9 +30,9 @@ class Hand:
         node = self.g.node('hand')
         self.Joy = Joy
         self.commands = []  # (receive time, data)
-        self.pub = node.create_publisher(Joy, 'joy', RELIABLE_QOS)
+        self.pub = node.create_publisher(Joy, c.JOY.name, RELIABLE_QOS)
         self.sub = node.create_subscription(
-            Float64MultiArray, 'forward_position_controller/commands',
+            Float64MultiArray, c.COMMANDS.name,
             lambda m: self.commands.append((time.monotonic(), list(m.data))), RELIABLE_QOS)
 
     def send(self, *pressed, target=0.0, joint=0.0):
@@ -215,10 +216,10 @@ def fake_driver(hand):
     node = LearnerNode(person.g.node('learner'), LearnerConfig(stale_timeout=30.0,
                                                                resend_timeout=30.0))
     robot = person.g.node('robot')
-    pub = robot.create_publisher(JointState, 'joint_states', RELIABLE_QOS)
+    pub = robot.create_publisher(JointState, c.JOINT_STATES.name, RELIABLE_QOS)
     rewards = []
-    robot.create_subscription(Float64, 'learner/reward', lambda m: rewards.append(m.data),
-                              RELIABLE_QOS)
+    robot.create_subscription(Float64, c.REWARD.absolute().lstrip('/'),
+                              lambda m: rewards.append(m.data), RELIABLE_QOS)
     person.g.wait_matched(pub, node.sub_js, node.pub_cmd, person.pub)
 
     def observe(k, count):

@@ -10,6 +10,7 @@ import pytest
 from btac_ros.control.checkpoint import load_checkpoint
 from btac_ros.control.learner_config import LearnerConfig
 from btac_ros.control.controller import LearningController
+from btac_ros.control import contract as c
 from ros_helpers import (child_env, Children, fresh_domain, InProcess, node_argv, wait_for)
 
 pytestmark = pytest.mark.timeout(90)
@@ -65,15 +66,17 @@ def inproc(tmp_path):
                                         resend_timeout=30.0)
         probe = g.node('probe')
         g.commands, g.rewards, g.distances = [], [], []
-        g.pub_js = probe.create_publisher(JointState, 'joint_states', RELIABLE_QOS)
-        g.pub_enc = probe.create_publisher(Int32, 'wheel_encoder', RELIABLE_QOS)
+        g.pub_js = probe.create_publisher(JointState, c.JOINT_STATES.name, RELIABLE_QOS)
+        g.pub_enc = probe.create_publisher(Int32, c.WHEEL_ENCODER.name, RELIABLE_QOS)
         subs = [probe.create_subscription(Float64MultiArray,
-                                          'forward_position_controller/commands',
+                                          c.COMMANDS.name,
                                           g.commands.append, RELIABLE_QOS),
-                probe.create_subscription(Float64, 'learner/reward', g.rewards.append, 10),
-                probe.create_subscription(Float64, 'learner/distance', g.distances.append, 10)]
-        g.save = probe.create_client(Trigger, 'learner/save_checkpoint')
-        g.set_learning = probe.create_client(SetBool, 'learner/set_learning')
+                probe.create_subscription(Float64, c.REWARD.absolute().lstrip('/'),
+                                          g.rewards.append, 10),
+                probe.create_subscription(Float64, c.DISTANCE.absolute().lstrip('/'),
+                                          g.distances.append, 10)]
+        g.save = probe.create_client(Trigger, c.SAVE_CHECKPOINT.on(c.LEARNER_NODE))
+        g.set_learning = probe.create_client(SetBool, c.SET_LEARNING.on(c.LEARNER_NODE))
         g.Trigger, g.SetBool, g.JointState, g.Int32 = Trigger, SetBool, JointState, Int32
         g.wait_matched(g.pub_js, g.pub_enc, *subs, g.learner.sub_js, g.learner.sub_enc,
                        g.learner.pub_cmd, g.learner.pub_reward, g.learner.pub_distance)
@@ -162,10 +165,10 @@ def test_a_step_never_uses_an_observation_from_the_future(tmp_path):
         _, learner = learner_node(g, mode='realtime', control_period=0.05)
         probe = g.node('probe')
         commands = []
-        pub_js = probe.create_publisher(JointState, 'joint_states', RELIABLE_QOS)
-        pub_enc = probe.create_publisher(Int32, 'wheel_encoder', RELIABLE_QOS)
+        pub_js = probe.create_publisher(JointState, c.JOINT_STATES.name, RELIABLE_QOS)
+        pub_enc = probe.create_publisher(Int32, c.WHEEL_ENCODER.name, RELIABLE_QOS)
         sub = probe.create_subscription(Float64MultiArray,
-                                        'forward_position_controller/commands',
+                                        c.COMMANDS.name,
                                         commands.append, RELIABLE_QOS)
         g.wait_matched(pub_js, pub_enc, sub, learner.sub_js, learner.sub_enc, learner.pub_cmd)
         stamps = []

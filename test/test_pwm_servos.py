@@ -40,6 +40,7 @@ def rig(tmp_path, **fields):
     cfg = ServoDriverConfig(hardware='mock', mock_log=str(log), encoder='none', **fields)
     bus = MockBus(cfg.mock_log)
     servos = sv.Servos(cfg, open_board(cfg, bus), now=0.0)
+    servos.start(0.0)
     return servos, log, bus
 
 

@@ -14,11 +14,12 @@ import yaml
 from btac_ros.cli import main as btac
 from btac_ros.control import bag
 from btac_ros.experiments import bag_plot as plot, graph, hosts
+from btac_ros.control import contract as c
 from ros_helpers import child_env, fresh_domain, InProcess, node_argv, wait_for
 
 pytestmark = pytest.mark.timeout(180)
 STEPS = 500
-COMMANDS = '/forward_position_controller/commands'
+COMMANDS = c.COMMANDS.absolute()
 
 
 def isolated():
@@ -51,7 +52,7 @@ def test_bag_of_a_graph_run_has_topics_types_and_counts(run500):
         assert meta[topic]['topic_metadata']['type'] == bag.DEFAULT_TOPICS[topic][0], topic
         assert meta[topic]['topic_metadata']['serialization_format'] == 'cdr'
     # The publishers' QoS as offered: reliable commands, the simulator's reliable sensors.
-    for topic in (COMMANDS, '/joint_states'):
+    for topic in (COMMANDS, c.JOINT_STATES.absolute()):
         (qos,) = meta[topic]['topic_metadata']['offered_qos_profiles']
         assert qos['reliability'] == 'reliable' and qos['durability'] == 'volatile'
 
@@ -71,20 +72,20 @@ def test_bag_of_a_graph_run_has_topics_types_and_counts(run500):
     # Every observation of the simulator, from the first (t = 0) to the last (after the
     # STEPS + 1 commands advanced it), one control period apart, with its encoder count.
     period_ns = round(0.2e9)
-    for topic, stamp in (('/joint_states', lambda m: m.header.stamp),
-                         ('/clock', lambda m: m.clock)):
+    for topic, stamp in ((c.JOINT_STATES.absolute(), lambda m: m.header.stamp),
+                         (c.CLOCK.name, lambda m: m.clock)):
         ns = sorted({stamp(m).sec * 10**9 + stamp(m).nanosec for _, m in topics[topic][1]})
         assert ns == [k * period_ns for k in range(STEPS + 2)], topic
-    assert len(topics['/wheel_encoder'][1]) == len(topics['/joint_states'][1])
-    assert any(s.name.startswith('learner') for _, d in topics['/diagnostics'][1]
+    assert len(topics[c.WHEEL_ENCODER.absolute()][1]) == len(topics[c.JOINT_STATES.absolute()][1])
+    assert any(s.name.startswith('learner') for _, d in topics[c.DIAGNOSTICS.name][1]
                for s in d.status)
 
 
 def test_bag_rewards_and_distances_equal_the_step_log(run500):
     step, reward, distance_cm = graph.read_steps(run500 / 'steps.csv')
-    topics = bag.read_topics(run500 / 'bag', ['/learner/reward', '/learner/distance'])
-    rewards = np.array([m.data for _, m in topics['/learner/reward'][1]])
-    distances = np.array([m.data for _, m in topics['/learner/distance'][1]])
+    topics = bag.read_topics(run500 / 'bag', [c.REWARD.absolute(), c.DISTANCE.absolute()])
+    rewards = np.array([m.data for _, m in topics[c.REWARD.absolute()][1]])
+    distances = np.array([m.data for _, m in topics[c.DISTANCE.absolute()][1]])
     assert len(step) == STEPS
     np.testing.assert_array_equal(rewards, reward)
     np.testing.assert_allclose(distances * 100, distance_cm, atol=1e-4)

@@ -14,6 +14,7 @@ import time
 import pytest
 
 from btac_ros.drivers.mock_bus import read_log
+from btac_ros.control import contract as c
 from ros_helpers import child_env, Children, fresh_domain, InProcess, node_argv, wait_for
 
 pytestmark = pytest.mark.timeout(120)
@@ -55,17 +56,17 @@ class Probe:
         self.Command = Float64MultiArray
         self.states, self.counts, self.diagnostics, self.commands = [], [], [], []
         self.subs = [
-            node.create_subscription(JointState, 'joint_states', self.states.append,
+            node.create_subscription(JointState, c.JOINT_STATES.name, self.states.append,
                                      SENSOR_QOS),
-            node.create_subscription(Int32, 'wheel_encoder',
+            node.create_subscription(Int32, c.WHEEL_ENCODER.name,
                                      lambda m: self.counts.append(m.data), SENSOR_QOS),
-            node.create_subscription(DiagnosticArray, '/diagnostics',
+            node.create_subscription(DiagnosticArray, c.DIAGNOSTICS.name,
                                      lambda m: self.diagnostics.extend(m.status), 10),
-            node.create_subscription(Float64MultiArray, 'forward_position_controller/commands',
+            node.create_subscription(Float64MultiArray, c.COMMANDS.name,
                                      lambda m: self.commands.append(list(m.data)),
                                      RELIABLE_QOS)]
         self.pub = node.create_publisher(Float64MultiArray,
-                                         'forward_position_controller/commands', RELIABLE_QOS)
+                                         c.COMMANDS.name, RELIABLE_QOS)
 
     def send(self, data):
         self.pub.publish(self.Command(data=[float(v) for v in data]))

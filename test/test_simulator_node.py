@@ -4,6 +4,7 @@ import pytest
 
 from btac_ros.control.simulator_config import SimulatorConfig
 from btac_ros.control.lockstep import make_tag, WHEEL_JOINT
+from btac_ros.control import contract as c
 from ros_helpers import fresh_domain, InProcess, wait_for
 
 pytestmark = pytest.mark.timeout(60)
@@ -22,15 +23,15 @@ def graph():
     try:
         probe = g.node('probe')
         g.js, g.enc, g.clock = [], [], []
-        subs = [probe.create_subscription(JointState, 'joint_states', g.js.append,
+        subs = [probe.create_subscription(JointState, c.JOINT_STATES.name, g.js.append,
                                           RELIABLE_QOS),
-                probe.create_subscription(Int32, 'wheel_encoder', g.enc.append, RELIABLE_QOS),
-                probe.create_subscription(Clock, '/clock', g.clock.append, RELIABLE_QOS)]
+                probe.create_subscription(Int32, c.WHEEL_ENCODER.name, g.enc.append, RELIABLE_QOS),
+                probe.create_subscription(Clock, c.CLOCK.name, g.clock.append, RELIABLE_QOS)]
         g.diags = []
-        probe.create_subscription(DiagnosticArray, '/diagnostics', g.diags.append, 10)
-        g.pub = probe.create_publisher(Float64MultiArray, 'forward_position_controller/commands',
+        probe.create_subscription(DiagnosticArray, c.DIAGNOSTICS.name, g.diags.append, 10)
+        g.pub = probe.create_publisher(Float64MultiArray, c.COMMANDS.name,
                                        RELIABLE_QOS)
-        g.reset = probe.create_client(Trigger, 'simulator/reset')
+        g.reset = probe.create_client(Trigger, c.RESET.on(c.SIMULATOR_NODE))
         g.Trigger = Trigger
         g.sim = SimulatorNode(g.node('simulator'), SimulatorConfig(idle_republish=30.0))
         g.wait_matched(g.pub, *subs, g.sim.pub_js, g.sim.pub_enc, g.sim.pub_clock,
@@ -99,7 +100,7 @@ def test_bad_commands_are_counted_and_skipped(graph):
 
     def values():
         return {kv.key: kv.value for kv in g.diags[-1].status[0].values} if g.diags else {}
-    wait_for(lambda: values().get('out_of_limits') == '1', 5, g.spin, '/diagnostics')
+    wait_for(lambda: values().get('out_of_limits') == '1', 5, g.spin, c.DIAGNOSTICS.name)
     assert values()['wrong_length'] == '2' and values()['non_finite'] == '1'
     assert any(d.status[0].level == b'\x01' for d in g.diags)  # WARN
 
@@ -127,8 +128,8 @@ def test_eight_joint_robot_follows_n():
     try:
         probe = g.node('probe')
         js = []
-        sub = probe.create_subscription(JointState, 'joint_states', js.append, RELIABLE_QOS)
-        pub = probe.create_publisher(Float64MultiArray, 'forward_position_controller/commands',
+        sub = probe.create_subscription(JointState, c.JOINT_STATES.name, js.append, RELIABLE_QOS)
+        pub = probe.create_publisher(Float64MultiArray, c.COMMANDS.name,
                                      RELIABLE_QOS)
         sim = SimulatorNode(g.node('simulator'), SimulatorConfig(robot='c',
                                                                  idle_republish=30.0))

@@ -81,12 +81,27 @@ JOY_FRAME = 'joy'  # joy_node's header.frame_id
 SENSOR_TOPICS = (JOINT_STATES, WHEEL_ENCODER)
 LEARNER_TOPICS = (COMMANDS, REWARD, DISTANCE)
 
-# Services (std_srvs): the learner's, and the simulator's reset.
-SAVE_CHECKPOINT = '~/save_checkpoint'   # Trigger
-SET_LEARNING = '~/set_learning'         # SetBool: false pauses learning, the policy acts
-RESET = '~/reset'                       # Trigger: simulated time and encoder back to zero
-RELAX_NAME = 'relax'
-RELAX = f'~/{RELAX_NAME}'               # Trigger: the driver's servos limp until a command
+@dataclass(frozen=True)
+class Service:
+    """One service of the contract: name (``~/`` = private to the node) and interface type."""
+
+    name: str
+    type: str
+
+    def on(self, node):
+        """Return the service's name on another ``node`` (relative: in the caller's namespace)."""
+        return f'{node}/{self.name[2:]}' if self.name.startswith('~/') else self.name
+
+
+# Services: the learner's, the simulator's reset, the drivers' relax, and the standard ones
+# of rclpy (parameters) and of a managed node (servo_driver's lifecycle).
+SAVE_CHECKPOINT = Service('~/save_checkpoint', 'std_srvs/srv/Trigger')
+SET_LEARNING = Service('~/set_learning', 'std_srvs/srv/SetBool')  # false: learning paused
+RESET = Service('~/reset', 'std_srvs/srv/Trigger')  # simulated time and encoder back to zero
+RELAX = Service('~/relax', 'std_srvs/srv/Trigger')  # the servos limp until a command
+SET_PARAMETERS = Service('~/set_parameters', 'rcl_interfaces/srv/SetParameters')
+GET_STATE = Service('~/get_state', 'lifecycle_msgs/srv/GetState')
+CHANGE_STATE = Service('~/change_state', 'lifecycle_msgs/srv/ChangeState')
 
 LEARNER_NODE = 'learner'
 SIMULATOR_NODE = 'simulator'
@@ -117,7 +132,7 @@ def viewer_topics(namespace=''):
 
 
 # The drivers' relax services the learner calls on an e-stop (relative: in its namespace).
-RELAX_SERVICES = tuple(f'{node}/{RELAX_NAME}' for node in (SERVO_DRIVER_NODE, SIMULATOR_NODE))
+RELAX_SERVICES = tuple(RELAX.on(node) for node in (SERVO_DRIVER_NODE, SIMULATOR_NODE))
 
 # Clocks and sizes.
 MODES = ('lockstep', 'realtime')

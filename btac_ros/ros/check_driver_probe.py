@@ -132,11 +132,40 @@ class Probe:
             'commands subscribers', self.others(self._subscriptions(COMMANDS)),
             c.COMMANDS.type, True, learner_command_qos(), 'subscriber',
             f' (the driver must subscribe to {COMMANDS})'))
+        checks.append(self.lifecycle_check())
         checks.append(self.move_check(checks))
         if self.progress:
             # After the move: a pose that follows the robot has moved by now.
             checks += dc.progress_checks(self.pose_stats, config)
         return checks
+
+    def lifecycle_check(self):
+        """Report the lifecycle state of the joint_states publisher, if it is a managed node."""
+        from lifecycle_msgs.srv import GetState
+        name = 'driver lifecycle state'
+        nodes = {(i.node_namespace.rstrip('/'), i.node_name)
+                 for i in self.others(self._publishers(JOINT_STATES))}
+        if not nodes:
+            return dc.Check(name, None, 'skipped: no joint_states publisher')
+        services = dict(self.node.get_service_names_and_types())
+        found = []
+        for namespace, node in sorted(nodes):
+            service = f'{namespace}/{c.GET_STATE.on(node)}'
+            if c.GET_STATE.type not in services.get(service, []):
+                continue
+            client = self.node.create_client(GetState, service)
+            future = client.call_async(GetState.Request()) \
+                if client.wait_for_service(timeout_sec=2.0) else None
+            if future is not None:
+                self.spin_for(2.0, future.done)
+            label = future.result().current_state.label if future and future.done() \
+                else 'no answer'
+            found.append((f'{namespace}/{node}', label))
+            self.node.destroy_client(client)
+        if not found:
+            return dc.Check(name, None, 'not a managed node (no ~/get_state): nothing to check')
+        return dc.Check(name, all(label == 'active' for _, label in found),
+                        ', '.join(f'{node}: {label}' for node, label in found))
 
     def move_check(self, checks):
         """Command a small move inside the limits and wait until joint_states show it."""

@@ -143,8 +143,8 @@ class RosRobotEnv(gym.Env):
         self._cmd.layout.dim = [MultiArrayDimension(label='', size=self.n_joints,
                                                     stride=self.n_joints)]
         sim = c.SIMULATOR_NODE
-        self._reset_client = self.node.create_client(Trigger, f'{sim}/{c.RESET[2:]}')
-        self._param_client = self.node.create_client(SetParameters, f'{sim}/set_parameters')
+        self._reset_client = self.node.create_client(Trigger, c.RESET.on(sim))
+        self._param_client = self.node.create_client(SetParameters, c.SET_PARAMETERS.on(sim))
         self.bad_messages = {}
 
     def _launch(self, seed, log_dir):

@@ -90,8 +90,8 @@ class LearnerNode:
             from sensor_msgs.msg import Joy
             self.sub_joy = node.create_subscription(Joy, cfg.joy_topic, self._on_joy,
                                                     RELIABLE_QOS)
-        node.create_service(Trigger, c.SAVE_CHECKPOINT, self._srv_save)
-        node.create_service(SetBool, c.SET_LEARNING, self._srv_set_learning)
+        node.create_service(Trigger, c.SAVE_CHECKPOINT.name, self._srv_save)
+        node.create_service(SetBool, c.SET_LEARNING.name, self._srv_set_learning)
         node.add_on_set_parameters_callback(self._on_set_parameters)
         # Watchdog and re-sends run on the wall clock: in lockstep, ROS time stops with the
         # simulator, so a sim-time timeout would never fire.

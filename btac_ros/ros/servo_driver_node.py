@@ -67,7 +67,7 @@ class ServoDriverNode:
         self.diagnostics = DiagnosticsPublisher(node, NAME, self.status)
         node.create_subscription(Float64MultiArray, c.COMMANDS.name, self._on_command,
                                  topic_qos(c.COMMANDS))
-        node.create_service(Trigger, c.RELAX, self._srv_relax)
+        node.create_service(Trigger, c.RELAX.name, self._srv_relax)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         node.create_timer(1.0 / cfg.publish_rate, self._on_tick, clock=steady)
 

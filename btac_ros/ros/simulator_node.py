@@ -79,8 +79,8 @@ class SimulatorNode:
             self.sub_cmd = node.create_subscription(Float64MultiArray, c.COMMANDS.name,
                                                     self._on_command, RELIABLE_QOS)
             # On a bus, servo_driver owns the robot's endpoints and services.
-            node.create_service(Trigger, c.RESET, self._srv_reset)
-            node.create_service(Trigger, c.RELAX, self._srv_relax)
+            node.create_service(Trigger, c.RESET.name, self._srv_reset)
+            node.create_service(Trigger, c.RELAX.name, self._srv_relax)
         self.start_index = cfg.start_index
         self.camera = self.bus = None
         if cfg.bus:

@@ -61,7 +61,7 @@ setup(
             'ros-jazzy-common-interfaces>=5.3.6,<5.4',
             'ros-jazzy-rmw-fastrtps-cpp>=8.4.3,<8.5',
         ],
-        # Serial-bus servos (btac_ros.drivers.servo_bus): the vendors' own SDKs, Robotis
+        # Serial-bus servos (btac_ros.drivers.bus_client): the vendors' own SDKs, Robotis
         # dynamixel-sdk (protocol 2.0) and Feetech's scservo_sdk (the one LeRobot uses).
         'servos': ['dynamixel-sdk>=4.1,<5', 'feetech-servo-sdk>=1.0,<2'],
         # The live view (btac view, btac_ros.view): Rerun's SDK, whose wheel bundles the web

@@ -6,7 +6,8 @@ import pytest
 from btac_ros.control.driver_config import ServoDriverConfig
 from btac_ros.drivers import dynamixel as dx
 from btac_ros.drivers import feetech as ft
-from btac_ros.drivers.bus_server import BusServer, BusServo
+from btac_ros.drivers.vendors import protocol
+from btac_ros.drivers.fake_bus import FakeBus, FakeServo
 from btac_ros.drivers.hardware import open_servo_bus, StartupError
 
 pytest.importorskip('scservo_sdk', reason="pip install '.[servos]'")
@@ -23,10 +24,10 @@ CAL = {'ticks_low': (1000, 3000), 'ticks_high': (3000, 1000)}
 def rig(request):
     """Yield an ideal bus of two servos at 1500 and 2500 ticks, its config and the SDK side."""
     vendor = request.param
-    servos = {i: BusServo(vendor, VENDORS[vendor], i) for i in (1, 2)}
+    servos = {i: FakeServo(protocol(vendor), VENDORS[vendor], i) for i in (1, 2)}
     servos[1].set_present(1500)
     servos[2].set_present(2500)
-    server = BusServer(vendor, servos, ideal=True)
+    server = FakeBus(protocol(vendor), servos, ideal=True)
     cfg = ServoDriverConfig(hardware=vendor, port=server.path, ids=(1, 2),
                             models=(VENDORS[vendor],), encoder='none', retries=1,
                             command_timeout=1.0, on_timeout='relax', **CAL)
@@ -145,7 +146,7 @@ def test_an_unhealthy_servo_is_held_with_torque_off(rig, fault):
     elif fault == 'voltage':
         bad.voltage = cfg.min_voltage - 0.5
     else:
-        bad.error = ft.ERR_OVERLOAD if server.vendor == 'feetech' else dx.HW_OVERLOAD
+        bad.error = ft.ERR_OVERLOAD if server.protocol.name == 'feetech' else dx.HW_OVERLOAD
     for _ in range(2):            # one servo's health per read, in turn
         servos.read()
     flush(servos.bus)

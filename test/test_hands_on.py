@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from btac_ros.control.learner_config import LearnerConfig
-from btac_ros.drivers.bus_server import BusServer, BusServo
+from btac_ros.drivers.vendors import protocol
+from btac_ros.drivers.fake_bus import FakeBus, FakeServo
 from btac_ros.experiments.hands_on import demonstrated_life
 from btac_ros.control import contract as c
 from ros_helpers import child_env, Children, fresh_domain, InProcess, node_argv, wait_for
@@ -97,10 +98,10 @@ def test_estop_takes_the_torque_off_a_servo_bus(hand, vendor='feetech', model='s
     pytest.importorskip('scservo_sdk', reason="pip install '.[servos]'")
     pytest.importorskip('dynamixel_sdk', reason="pip install '.[servos]'")
     kids, person = hand
-    servos = {i: BusServo(vendor, model, i) for i in (1, 2)}
+    servos = {i: FakeServo(protocol(vendor), model, i) for i in (1, 2)}
     for servo in servos.values():
         servo.set_present(2048)
-    with BusServer(vendor, servos, ideal=True) as server:
+    with FakeBus(protocol(vendor), servos, ideal=True) as server:
         kids.start('driver', node_argv('servo_driver_node', hardware=vendor, port=server.path,
                                        encoder='none', retries=1))
         kids.start('learner', learner())

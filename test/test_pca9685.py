@@ -2,11 +2,11 @@
 import pytest
 
 from btac_ros.drivers import pca9685 as reg
-from btac_ros.drivers.mock_bus import MockBus
+from btac_ros.drivers.fake_pca9685 import FakePca9685
 
 
 def started(frequency=50.0):
-    bus = MockBus()
+    bus = FakePca9685()
     board = reg.PCA9685(bus, 0x40, sleep=lambda s: None)
     board.start(frequency)
     return bus, board
@@ -42,7 +42,7 @@ def test_start_up_sequence_register_by_register():
 
 def test_start_waits_for_the_oscillator_after_waking():
     calls = []
-    bus = MockBus()
+    bus = FakePca9685()
     board = reg.PCA9685(bus, sleep=lambda s: calls.append((len(bus.writes), s)))
     board.start(50.0)
     assert calls == [(5, reg.OSCILLATOR_WAKE_S)]         # after the wake write, 500 us
@@ -76,4 +76,4 @@ def test_bad_channel_counts_and_frequency_raise():
     with pytest.raises(ValueError):
         board.set_counts(0, 4096)
     with pytest.raises(ValueError):
-        reg.PCA9685(MockBus()).start(2000.0)             # PRE_SCALE 2 < 3
+        reg.PCA9685(FakePca9685()).start(2000.0)             # PRE_SCALE 2 < 3

@@ -12,7 +12,8 @@ import pytest
 import yaml
 
 from btac_ros.cli import main
-from btac_ros.drivers.bus_server import BusServer, BusServo
+from btac_ros.drivers.vendors import protocol
+from btac_ros.drivers.fake_bus import FakeBus, FakeServo
 from btac_ros.experiments import graph
 from ros_helpers import child_env, Children, fresh_domain, node_argv, wait_for
 from test_servo_driver_node import Probe
@@ -38,10 +39,10 @@ def graph_env(tmp_path):
 @pytest.mark.parametrize('vendor', list(MODELS))
 def test_measured_joint_states_a_silent_servo_and_torque_off_at_exit(graph_env, vendor):
     kids, probe = graph_env
-    servos = {i: BusServo(vendor, MODELS[vendor], i) for i in (1, 2)}
+    servos = {i: FakeServo(protocol(vendor), MODELS[vendor], i) for i in (1, 2)}
     servos[1].set_present(2048)          # 0 rad with the default calibration (1722..2374)
     servos[2].set_present(2374)          # 0.5 rad
-    with BusServer(vendor, servos, ideal=True) as server:
+    with FakeBus(protocol(vendor), servos, ideal=True) as server:
         proc = kids.start('driver', node_argv('servo_driver_node', hardware=vendor,
                                               port=server.path, encoder='none',
                                               retries=1))
@@ -97,9 +98,9 @@ def test_check_driver_passes_against_servo_driver_on_the_simulated_bus(tmp_path,
 
 @pytest.mark.parametrize('vendor', list(MODELS))
 def test_scan_and_calibrate_by_hand_from_a_script(tmp_path, capsys, vendor):
-    servos = {i: BusServo(vendor, MODELS[vendor], i) for i in (3, 7)}
+    servos = {i: FakeServo(protocol(vendor), MODELS[vendor], i) for i in (3, 7)}
     servos[7].set_present(1234)
-    with BusServer(vendor, servos) as server:
+    with FakeBus(protocol(vendor), servos) as server:
         assert main(['servos', 'scan', '--hardware', vendor, '--port', server.path,
                      '--ids', '1-8']) == 0
         out = capsys.readouterr().out
@@ -129,8 +130,8 @@ def test_scan_and_calibrate_by_hand_from_a_script(tmp_path, capsys, vendor):
 
 
 def test_calibrate_refuses_a_joint_that_did_not_move(tmp_path, capsys):
-    servos = {i: BusServo('feetech', 'sts3215', i) for i in (1, 2)}
-    with BusServer('feetech', servos) as server:
+    servos = {i: FakeServo(protocol('feetech'), 'sts3215', i) for i in (1, 2)}
+    with FakeBus(protocol('feetech'), servos) as server:
         params = tmp_path / 'my_driver.yaml'
         params.write_text(yaml.safe_dump({'servo_driver': {'ros__parameters': {
             'hardware': 'feetech', 'port': server.path, 'encoder': 'none'}}}))

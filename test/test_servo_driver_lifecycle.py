@@ -1,6 +1,6 @@
 """servo_driver as a managed node: each lifecycle transition does what ros2_control's do.
 
-A Feetech bus on a pty (in-process :class:`BusServer`); the driver starts with
+A Feetech bus on a pty (in-process :class:`FakeBus`); the driver starts with
 ``autostart:=false`` and a test client drives ``~/change_state`` and reads ``~/get_state``.
 """
 import signal
@@ -8,7 +8,8 @@ import signal
 import pytest
 
 from btac_ros.control import contract as c
-from btac_ros.drivers.bus_server import BusServer, BusServo
+from btac_ros.drivers.vendors import protocol
+from btac_ros.drivers.fake_bus import FakeBus, FakeServo
 from ros_helpers import child_env, Children, fresh_domain, node_argv, wait_for
 from test_servo_driver_node import Probe
 
@@ -49,10 +50,10 @@ def bus_graph(tmp_path):
     domain = fresh_domain()
     kids = Children(child_env(domain, tmp_path), tmp_path)
     probe = Probe(domain)
-    servos = {i: BusServo('feetech', 'sts3215', i) for i in (1, 2)}
+    servos = {i: FakeServo(protocol('feetech'), 'sts3215', i) for i in (1, 2)}
     for s in servos.values():
         s.set_present(2048)
-    with BusServer('feetech', servos, ideal=True) as server:
+    with FakeBus(protocol('feetech'), servos, ideal=True) as server:
         yield kids, probe, servos, server
     probe.close()
     kids.close()

@@ -13,7 +13,7 @@ import time
 
 import pytest
 
-from btac_ros.drivers.mock_bus import read_log
+from btac_ros.drivers.fake_pca9685 import read_log
 from btac_ros.control import contract as c
 from ros_helpers import child_env, Children, fresh_domain, InProcess, node_argv, wait_for
 

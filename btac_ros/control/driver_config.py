@@ -9,13 +9,9 @@ from dataclasses import dataclass
 
 from btac_ros.control.contract import MAX_JOINTS
 from btac_ros.core.settings import check, is_finite_number, setting
-from btac_ros.drivers import dynamixel, feetech, pca9685
+from btac_ros.drivers import pca9685, vendors
 
-BUSES = {'feetech': feetech, 'dynamixel': dynamixel}
-HARDWARE = ('pca9685', 'mock') + tuple(BUSES)
-DEFAULT_BAUD = {'feetech': 1000000, 'dynamixel': 57600}
-DEFAULT_MODEL = {'feetech': 'sts3215', 'dynamixel': 'xl430-w250'}
-MAX_ID = {'feetech': 253, 'dynamixel': 252}
+HARDWARE = ('pca9685', 'mock') + vendors.NAMES
 ENCODERS = ('auto', 'gpio', 'serial', 'none')
 ON_TIMEOUT = ('hold', 'relax')
 MAX_SERVOS = pca9685.CHANNELS   # one board
@@ -147,34 +143,33 @@ class ServoDriverConfig:
               f'must be a 7-bit address 3..119 (0x03..0x77), got {self.i2c_address!r}')
 
     def _check_bus(self):
-        joints, vendor = self.joints, self.hardware
-        protocol = BUSES[vendor]
+        joints, protocol = self.joints, self.protocol
+        vendor = protocol.name
         check(isinstance(self.port, str) and self.port, 'port', 'must be a serial port path')
         if self.baudrate == 0:
-            object.__setattr__(self, 'baudrate', DEFAULT_BAUD[vendor])
+            object.__setattr__(self, 'baudrate', protocol.default_baud)
         check(_is_int(self.baudrate) and self.baudrate > 0, 'baudrate',
               f'must be an integer > 0 (0 = the vendor default), got {self.baudrate!r}')
         ids = self._per_joint('ids', _is_int, 'integer bus ids')
         for i in ids:
-            check(0 <= i <= MAX_ID[vendor], 'ids', f'must be 0..{MAX_ID[vendor]}, got {i}')
+            check(0 <= i <= protocol.max_id, 'ids', f'must be 0..{protocol.max_id}, got {i}')
         twice = sorted({i for i in ids if ids.count(i) > 1})
         check(not twice, 'ids', f'id {", ".join(map(str, twice))} used twice')
-        models = tuple(self.models or (DEFAULT_MODEL[vendor],))
+        models = tuple(self.models or (protocol.default_model,))
         if len(models) == 1:
             models = models * len(joints)
         check(len(models) == len(joints), 'models',
               f'must give one model per joint ({len(joints)}) or one for all, got {len(models)}')
         for m in models:
-            check(m in protocol.MODELS, 'models', f'{m!r} is not a {vendor} model: '
-                  f'{", ".join(protocol.MODELS)}')
+            check(m in protocol.models, 'models', f'{m!r} is not a {vendor} model: '
+                  f'{", ".join(protocol.models)}')
         object.__setattr__(self, 'models', models)
-        if vendor == 'feetech':
-            check(len({protocol.MODELS[m].big_endian for m in models}) == 1, 'models',
-                  'STS (little-endian) and SCS (big-endian) servos cannot share one bus')
+        problem = protocol.check_models([protocol.models[m] for m in models])
+        check(problem is None, 'models', problem)
         for name in ('ticks_low', 'ticks_high'):
             ticks = self._per_joint(name, _is_int, 'integer ticks')
             for j, t in enumerate(ticks):
-                top = protocol.MODELS[models[j]].max_ticks
+                top = protocol.models[models[j]].max_ticks
                 check(0 <= t <= top, name, f'{t} for {joints[j]} must lie in 0..{top} '
                       f'({models[j]})')
         for j in range(len(joints)):
@@ -240,7 +235,12 @@ class ServoDriverConfig:
     @property
     def bus(self):
         """Return True for a serial servo bus (Feetech or Dynamixel), False for PWM servos."""
-        return self.hardware in BUSES
+        return self.hardware in vendors.PROTOCOLS
+
+    @property
+    def protocol(self):
+        """Return the bus vendor's protocol object (:mod:`btac_ros.drivers.vendors`), or None."""
+        return vendors.PROTOCOLS.get(self.hardware)
 
     @property
     def start_pose(self):

@@ -15,13 +15,14 @@ import os
 import pathlib
 import tty
 
-from btac_ros.control.driver_config import BUSES, DEFAULT_MODEL
-from btac_ros.drivers.bus_server import BusServer, BusServo
+from btac_ros.drivers.fake_bus import FakeBus, FakeServo
+from btac_ros.drivers.vendors import protocol
 
 
 def sim_ticks(vendor, angles):
-    """Return the ticks of ``angles`` (rad) on the simulated servos of ``vendor``."""
-    m = BUSES[vendor].MODELS[DEFAULT_MODEL[vendor]]
+    """Return the ticks of ``angles`` (rad) on the simulated servos of ``vendor`` (a name)."""
+    p = protocol(vendor)
+    m = p.models[p.default_model]
     return [round((m.max_ticks + 1) / 2 + a * m.ticks_per_turn / (2 * math.pi)) for a in angles]
 
 
@@ -37,16 +38,16 @@ class SimBus:
 
     def __init__(self, sim, vendor, bus_link='', encoder_link=''):
         self.sim = sim
-        self.vendor = vendor
-        self.model = BUSES[vendor].MODELS[DEFAULT_MODEL[vendor]]
+        self.protocol = protocol(vendor)
+        self.model = self.protocol.models[self.protocol.default_model]
         self.low, self.high = sim.joint_limits
         self.ids = list(range(1, sim.n_joints + 1))
-        self.servos = {i: BusServo(vendor, self.model.name, i) for i in self.ids}
+        self.servos = {i: FakeServo(self.protocol, self.model.name, i) for i in self.ids}
         self._per_rad = self.model.ticks_per_turn / (2 * math.pi)
         self._centre = (self.model.max_ticks + 1) / 2
         self._goals = None
         self._write_present()
-        self.server = BusServer(vendor, self.servos)
+        self.server = FakeBus(self.protocol, self.servos)
         self._master, self._slave = os.openpty()
         tty.setraw(self._slave)
         os.set_blocking(self._master, False)
@@ -62,7 +63,7 @@ class SimBus:
 
     def calibration(self):
         """Return (ticks_low, ticks_high): the ticks at the robot's joint limits."""
-        return sim_ticks(self.vendor, self.low), sim_ticks(self.vendor, self.high)
+        return sim_ticks(self.protocol.name, self.low), sim_ticks(self.protocol.name, self.high)
 
     def _write_present(self):
         speed_unit = self.model.speed_unit * self._per_rad  # ticks/s per speed unit

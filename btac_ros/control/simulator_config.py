@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from btac_ros.control.contract import MODES
 from btac_ros.core.settings import check, is_finite_number, PAPER_TASK, param_table, setting
 from btac_ros.robots.camera_layout import default_area
+from btac_ros.drivers import vendors
 from btac_ros.robots.models import model, ROBOTS
 
 
@@ -75,8 +76,8 @@ class SimulatorConfig:
               and self.variant >= 0, 'variant', f'must be an integer >= 0, got {self.variant!r}')
         object.__setattr__(self, 'start_index', check_start_index(self.start_index,
                                                                   model(self.robot)))
-        check(self.bus in ('', 'feetech', 'dynamixel'), 'bus',
-              f"must be '', 'feetech' or 'dynamixel', got {self.bus!r}")
+        check(self.bus in ('',) + vendors.NAMES, 'bus',
+              f"must be '' or one of {', '.join(map(repr, vendors.NAMES))}, got {self.bus!r}")
         check(not self.bus or self.mode == 'realtime', 'bus',
               "needs mode 'realtime' (the servo bus runs on the wall clock)")
         for name in ('bus_port', 'encoder_port'):

@@ -1,7 +1,7 @@
 """Serial-bus servos: calibrated commands out, measured joint states in, and their health.
 
 The joints of a :class:`ServoDriverConfig` with ``hardware: feetech | dynamixel`` on one
-:class:`btac_ros.drivers.servo_bus.ServoBus`:
+:class:`btac_ros.drivers.bus_client.BusClient`:
 
 * Calibration: an angle is linear in the servo's ticks through (joint_low, ticks_low) and
   (joint_high, ticks_high); ``ticks_high < ticks_low`` is a reversed servo.
@@ -24,17 +24,15 @@ The joints of a :class:`ServoDriverConfig` with ``hardware: feetech | dynamixel`
 """
 import math
 
-from btac_ros.drivers import dynamixel, feetech
 from btac_ros.drivers.servo_group import ServoGroup
 
 FAILED_READS = 'failed_reads'
 HOLDS = 'holds'
 
 
-def error_reasons(vendor, bits):
+def error_reasons(protocol, bits):
     """Return the names of the error bits ``bits`` of a status or hardware error byte."""
-    table = feetech.ERRORS if vendor == 'feetech' else dynamixel.HW_ERRORS
-    return [name for bit, name in table.items() if bits & bit]
+    return [name for bit, name in protocol.errors.items() if bits & bit]
 
 
 class BusServos(ServoGroup):
@@ -131,7 +129,7 @@ class BusServos(ServoGroup):
             return
         volts, celsius, bits = health
         cfg = self.cfg
-        reasons = error_reasons(cfg.hardware, bits)
+        reasons = error_reasons(cfg.protocol, bits)
         if celsius > cfg.max_temperature:
             reasons.append(f'temperature {celsius:.0f} C > max_temperature '
                            f'{cfg.max_temperature:g}')

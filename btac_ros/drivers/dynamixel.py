@@ -141,3 +141,87 @@ def parse(buffer):
     ok = crc16(raw[:-2]) == (raw[-2] | raw[-1] << 8)
     payload = unstuff(raw[7:-2])
     return (raw[4], payload[0], payload[1:], ok), end
+
+
+class Dynamixel:
+    """Everything the driver, the fake bus and the config need to know of a Dynamixel bus.
+
+    Protocol 2.0, X series, through Robotis' ``dynamixel_sdk``; found by name in
+    :mod:`btac_ros.drivers.vendors`.
+    """
+
+    name = 'dynamixel'
+    sdk_module = 'dynamixel_sdk'
+    default_baud = 57600
+    default_model = 'xl430-w250'
+    max_id = 252
+    models = MODELS
+    errors = HW_ERRORS              # Hardware Error Status bits -> names
+    address_width = 2
+    goal_width = 4
+    voltage_width = 2
+    fake_voltage = 5.0              # a fake servo's supply (V): the XL330's
+    PING, READ, WRITE, SYNC_READ, SYNC_WRITE, BROADCAST = (PING, READ, WRITE, SYNC_READ,
+                                                           SYNC_WRITE, BROADCAST)
+    parse = staticmethod(parse)
+
+    def packet_handler(self, sdk, models):
+        """Return the SDK's packet handler (protocol 2.0)."""
+        return sdk.PacketHandler(2.0)
+
+    def check_models(self, models):
+        """Return why ``models`` cannot share one bus, or None (X servos always can)."""
+        return None
+
+    def byteorder(self, model):
+        """Return the byte order of the model's values (always little-endian)."""
+        return 'little'
+
+    def present_block(self, model):
+        """Return (address, length) of present load, velocity and position, read at once."""
+        return model.present_load, 10
+
+    def position_address(self, model):
+        """Return the address of the present position (after load and velocity)."""
+        return model.present_load + 6
+
+    def has_sync_read(self, model):
+        """Return True: every X servo answers Sync Read."""
+        return True
+
+    def encode(self, model, value, size):
+        """Return the ``size`` little-endian bytes of ``value``."""
+        return (value % (1 << 8 * size)).to_bytes(size, 'little')
+
+    def decode_present(self, model, data):
+        """Return (position ticks, speed, load) of a present block read."""
+        load = int.from_bytes(data[0:2], 'little', signed=True)
+        speed = int.from_bytes(data[2:6], 'little', signed=True)
+        return int.from_bytes(data[6:10], 'little', signed=True), speed, load
+
+    def present_registers(self, model, ticks, speed, load):
+        """Return [(address, value, size)] that set a servo's present position, speed, load."""
+        p = model.present_load
+        return [(p + 6, int(ticks), 4), (p + 2, int(speed), 4), (p, int(load), 2)]
+
+    def status(self, servo_id, error, params=b''):
+        """Return a status packet."""
+        return status(servo_id, error, params)
+
+    def ping_params(self, model):
+        """Return the parameters of a ping's status packet: model number, firmware."""
+        return model.number.to_bytes(2, 'little') + b'\x2d'
+
+    def status_error(self, fault_bits):
+        """Return the status packets' error byte: the alert bit while a fault is set."""
+        return ALERT if fault_bits else 0
+
+    hardware_error = 'hardware_error'   # the model's attribute of the Hardware Error Status
+
+    def health(self, data, status_error, read_hardware_error):
+        """Return (volts, celsius, error bits) from a read of voltage..temperature."""
+        bits = read_hardware_error()
+        return (data[0] | data[1] << 8) / 10.0, float(data[-1]), bits or 0
+
+
+PROTOCOL = Dynamixel()

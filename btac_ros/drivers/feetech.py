@@ -121,3 +121,93 @@ def parse(buffer):
     body = bytes(buffer[start + 2:end - 1])
     ok = checksum(body) == buffer[end - 1]
     return (body[0], body[2], body[3:], ok), end
+
+
+class Feetech:
+    """Everything the driver, the fake bus and the config need to know of a Feetech bus.
+
+    The bus client (:mod:`btac_ros.drivers.bus_client`), the fake bus
+    (:mod:`btac_ros.drivers.fake_bus`) and the driver's config take this object
+    (:data:`PROTOCOL`), found by name in :mod:`btac_ros.drivers.vendors`.
+    """
+
+    name = 'feetech'
+    sdk_module = 'scservo_sdk'      # feetech-servo-sdk, the SDK LeRobot uses
+    default_baud = 1000000
+    default_model = 'sts3215'
+    max_id = 253
+    models = MODELS
+    errors = ERRORS                 # status error bits -> names
+    address_width = 1               # address and length fields of READ and SYNC packets
+    goal_width = 2
+    voltage_width = 1
+    fake_voltage = 7.4              # a fake servo's supply (V): a 2S LiPo
+    PING, READ, WRITE, SYNC_READ, SYNC_WRITE, BROADCAST = (PING, READ, WRITE, SYNC_READ,
+                                                           SYNC_WRITE, BROADCAST)
+    parse = staticmethod(parse)
+
+    def packet_handler(self, sdk, models):
+        """Return the SDK's packet handler for ``models`` (one byte order per bus)."""
+        ends = {m.big_endian for m in models} or {False}
+        if len(ends) > 1:
+            raise ValueError('models: STS (little-endian) and SCS (big-endian) servos cannot '
+                             'share one Feetech bus')
+        return sdk.PacketHandler(1 if ends.pop() else 0)
+
+    def check_models(self, models):
+        """Return why ``models`` cannot share one bus, or None."""
+        if len({m.big_endian for m in models}) > 1:
+            return 'STS (little-endian) and SCS (big-endian) servos cannot share one bus'
+        return None
+
+    def byteorder(self, model):
+        """Return the byte order of the model's words."""
+        return 'big' if model.big_endian else 'little'
+
+    def present_block(self, model):
+        """Return (address, length) of present position, speed and load, read at once."""
+        return model.present_position, 6
+
+    def position_address(self, model):
+        """Return the address of the present position."""
+        return model.present_position
+
+    def has_sync_read(self, model):
+        """Return True when the model's firmware answers SYNC_READ."""
+        return model.sync_read
+
+    def encode(self, model, value, size):
+        """Return the ``size`` bytes of ``value`` as the model writes them."""
+        return word(value & 0xFFFF, model) if size == 2 else bytes([value & 0xFF])
+
+    def decode_present(self, model, data):
+        """Return (position ticks, speed, load) of a present block read."""
+        return (unword(data[0:2], model), signed(unword(data[2:4], model), 15),
+                signed(unword(data[4:6], model), model.load_sign_bit))
+
+    def present_registers(self, model, ticks, speed, load):
+        """Return [(address, value, size)] that set a servo's present position, speed, load."""
+        p = model.present_position
+        return [(p, int(ticks) & 0xFFFF, 2), (p + 2, sign_magnitude(int(speed), 15), 2),
+                (p + 4, sign_magnitude(int(load), model.load_sign_bit), 2)]
+
+    def status(self, servo_id, error, params=b''):
+        """Return a status packet."""
+        return packet(servo_id, error, params)
+
+    def ping_params(self, model):
+        """Return the parameters of a ping's status packet (none on Feetech)."""
+        return b''
+
+    def status_error(self, fault_bits):
+        """Return the status packets' error byte of a servo with ``fault_bits``."""
+        return fault_bits
+
+    hardware_error = None           # no separate hardware error register: in the status
+
+    def health(self, data, status_error, read_hardware_error):
+        """Return (volts, celsius, error bits) from a read of voltage..temperature."""
+        return data[0] / 10.0, float(data[-1]), status_error
+
+
+PROTOCOL = Feetech()

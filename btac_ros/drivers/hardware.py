@@ -4,7 +4,7 @@ Every fault found while opening raises :class:`StartupError` naming the paramete
 cause: no I2C bus, no device at the address, a GPIO pin in use, a serial port missing.
 The encoder is opened first, so a fault there leaves the servos untouched.
 
-``hardware: mock`` replaces the I2C bus by :class:`MockBus`, the GPIO pins by gpiozero's
+``hardware: mock`` replaces the I2C bus by :class:`FakePca9685`, the GPIO pins by gpiozero's
 mock pin factory, and the serial port by a pyserial ``loop://`` port.
 """
 import errno
@@ -12,7 +12,7 @@ import warnings
 
 from btac_ros.core.settings import ConfigError
 from btac_ros.drivers.encoder_inputs import GpioEncoder, NoEncoder, SerialEncoder
-from btac_ros.drivers.mock_bus import MockBus
+from btac_ros.drivers.fake_pca9685 import FakePca9685
 from btac_ros.drivers.pca9685 import PCA9685
 
 MOCK_SERIAL = 'loop://'
@@ -29,10 +29,10 @@ class StartupError(ConfigError):
         return self.args[0]
 
 
-def open_bus(cfg):
+def open_i2c(cfg):
     """Return the I2C bus: an ``smbus2.SMBus`` on /dev/i2c-<i2c_bus>, or the mock."""
     if cfg.hardware == 'mock':
-        return MockBus(cfg.mock_log)
+        return FakePca9685(cfg.mock_log)
     from smbus2 import SMBus
 
     path = f'/dev/i2c-{cfg.i2c_bus}'
@@ -49,19 +49,19 @@ def open_bus(cfg):
 
 
 def open_servo_bus(cfg):
-    """Return the :class:`~btac_ros.drivers.servo_bus.ServoBus` of a Feetech or Dynamixel cfg."""
-    return open_bus_port(cfg.hardware, cfg.port, cfg.baudrate, dict(zip(cfg.ids, cfg.models)),
+    """Return the :class:`~btac_ros.drivers.bus_client.BusClient` of a Feetech or Dynamixel cfg."""
+    return open_bus_port(cfg.protocol, cfg.port, cfg.baudrate, dict(zip(cfg.ids, cfg.models)),
                          cfg.retries)
 
 
-def open_bus_port(vendor, port, baudrate, models, retries=2):
-    """Return an open ServoBus of ``vendor`` on ``port`` ({id: model}); StartupError if not."""
+def open_bus_port(protocol, port, baudrate, models, retries=2):
+    """Return an open BusClient of ``protocol`` on ``port`` ({id: model}); StartupError if not."""
     try:
-        from btac_ros.drivers.servo_bus import ServoBus
-        return ServoBus(vendor, port, baudrate, models, retries)
+        from btac_ros.drivers.bus_client import BusClient
+        return BusClient(protocol, port, baudrate, models, retries)
     except ImportError as exc:
-        raise StartupError('hardware', f"{vendor} needs its SDK: pip install '.[servos]' "
-                                       f'({exc})') from None
+        raise StartupError('hardware', f"{protocol.name} needs its SDK: pip install "
+                                       f"'.[servos]' ({exc})") from None
     except Exception as exc:  # the SDKs raise pyserial's errors or their own OSError
         if getattr(exc, 'errno', None) == errno.ENOENT or 'No such file' in str(exc):
             raise StartupError('port', f'no serial port {port} (is the bus adapter '

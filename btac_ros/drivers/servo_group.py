@@ -5,7 +5,7 @@
 * ``command_timeout`` s without a valid command: ``hold`` keeps the targets, ``relax`` lets
   the servos go limp (:meth:`ServoGroup.relax`) until the next command.
 
-:class:`btac_ros.drivers.pwm_servos.Servos` (PCA9685) and
+:class:`btac_ros.drivers.pca9685_servos.Pca9685Servos` (PCA9685) and
 :class:`btac_ros.drivers.bus_servos.BusServos` (Feetech, Dynamixel) write the targets.
 """
 import math

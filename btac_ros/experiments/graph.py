@@ -77,7 +77,8 @@ def add_arguments(parser):
                              '(progress_axis body) (wheel)')
     parser.add_argument('--bag', action='store_true',
                         help='record the run as a rosbag2 bag (MCAP) into <out>/bag')
-    parser.add_argument('--bus', choices=('feetech', 'dynamixel'), default=None,
+    from btac_ros.drivers.vendors import NAMES
+    parser.add_argument('--bus', choices=NAMES, default=None,
                         help='the simulator exposes the robot as a serial servo bus on a pty '
                              'and servo_driver drives it, as on hardware (realtime)')
     parser.add_argument('--variant-seed', type=nonnegative_int, default=0,

@@ -12,9 +12,9 @@ LeRobot's range-of-motion recording does). It writes the present positions into 
 """
 import sys
 
+from btac_ros.drivers import vendors
 from btac_ros.experiments.args import fail
 
-VENDORS = ('feetech', 'dynamixel')
 
 
 def id_range(text):
@@ -38,12 +38,15 @@ def add_arguments(parser):
     sub.required = True
     scan = sub.add_parser('scan', help='list the servos on a bus',
                           description='List the ids, models and present positions on a bus.')
-    scan.add_argument('--hardware', choices=VENDORS, required=True)
+    scan.add_argument('--hardware', choices=vendors.NAMES, required=True)
     scan.add_argument('--port', required=True, help='serial port of the bus adapter')
     scan.add_argument('--baudrate', type=int, default=0,
-                      help='baud rate (0 = 1000000 for Feetech, 57600 for Dynamixel)')
+                      help='baud rate (0 = ' + ', '.join(
+                          f'{p.default_baud} for {p.name}' for p in vendors.PROTOCOLS.values())
+                      + ')')
     scan.add_argument('--ids', type=id_range, default=None,
-                      help='ids to ping, A-B or A,B,C (0-253 Feetech, 0-252 Dynamixel)')
+                      help='ids to ping, A-B or A,B,C (' + ', '.join(
+                          f'0-{p.max_id} {p.name}' for p in vendors.PROTOCOLS.values()) + ')')
     cal = sub.add_parser('calibrate', help='record ticks_low and ticks_high by hand',
                          description='Record ticks_low and ticks_high of each joint by hand.')
     cal.add_argument('--params-file', required=True, metavar='YAML',
@@ -58,12 +61,12 @@ def run(args):
 
 
 def scan(args):
-    from btac_ros.control.driver_config import DEFAULT_BAUD, MAX_ID
     from btac_ros.drivers.hardware import open_bus_port, StartupError
-    baud = args.baudrate or DEFAULT_BAUD[args.hardware]
-    ids = args.ids or list(range(MAX_ID[args.hardware] + 1))
+    protocol = vendors.protocol(args.hardware)
+    baud = args.baudrate or protocol.default_baud
+    ids = args.ids or list(range(protocol.max_id + 1))
     try:
-        bus = open_bus_port(args.hardware, args.port, baud, {})
+        bus = open_bus_port(protocol, args.port, baud, {})
     except StartupError as exc:
         return fail('servos', exc)
     try:
@@ -105,7 +108,7 @@ def calibrate(args, ask=None):
     if ask is None:
         ask = script_answers(args.script) if args.script else input
     try:
-        bus = open_bus_port(cfg.hardware, cfg.port, cfg.baudrate,
+        bus = open_bus_port(cfg.protocol, cfg.port, cfg.baudrate,
                             dict(zip(cfg.ids, cfg.models)))
     except StartupError as exc:
         return fail('servos', exc)

@@ -20,9 +20,9 @@ from btac_ros.core.settings import param_table
 from btac_ros.drivers import encoder_inputs
 from btac_ros.control.driver_config import ServoDriverConfig
 from btac_ros.drivers.bus_servos import BusServos
-from btac_ros.drivers.hardware import open_board, open_bus, open_encoder, open_servo_bus
+from btac_ros.drivers.hardware import open_board, open_i2c, open_encoder, open_servo_bus
 from btac_ros.drivers.pca9685 import actual_frequency
-from btac_ros.drivers.pwm_servos import I2C_ERRORS, Servos
+from btac_ros.drivers.pca9685_servos import I2C_ERRORS, Pca9685Servos
 
 NAME = c.SERVO_DRIVER_NODE
 PARAMS = param_table(ServoDriverConfig)
@@ -30,7 +30,7 @@ THROTTLE = 5.0
 
 
 class ServoDriverNode:
-    """The driver: a thin ROS shell around :class:`btac_ros.drivers.pwm_servos.Servos`.
+    """The driver: a thin ROS shell around :class:`btac_ros.drivers.pca9685_servos.Pca9685Servos`.
 
     A managed (lifecycle) node, as ros2_control's hardware and most ROS 2 drivers are:
     configure opens the port or board and the encoder and reads the present positions;
@@ -82,13 +82,13 @@ class ServoDriverNode:
             if cfg.bus:
                 self.bus = open_servo_bus(cfg)
             else:
-                self.bus = open_bus(cfg)
+                self.bus = open_i2c(cfg)
                 self.board = open_board(cfg, self.bus)
             self.encoder = open_encoder(cfg)
             if cfg.bus:
                 self.servos = BusServos(cfg, self.bus, time.monotonic())
             else:
-                self.servos = Servos(cfg, self.board, time.monotonic())
+                self.servos = Pca9685Servos(cfg, self.board, time.monotonic())
         except Exception as exc:
             self._close_hardware()
             self.startup_error = exc

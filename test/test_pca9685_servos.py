@@ -7,11 +7,11 @@ import pytest
 import yaml
 
 from btac_ros.core.settings import ConfigError, from_values, param_table, param_yaml
-from btac_ros.drivers import pwm_servos as sv
+from btac_ros.drivers import pca9685_servos as sv
 from btac_ros.drivers import servo_group as sg
 from btac_ros.control.driver_config import ServoDriverConfig
 from btac_ros.drivers.hardware import open_board
-from btac_ros.drivers.mock_bus import MockBus, read_log
+from btac_ros.drivers.fake_pca9685 import FakePca9685, read_log
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 HEADER = ('servo_driver node defaults (docs/driver_contract.md); `servo_driver --help` lists '
@@ -38,8 +38,8 @@ def rig(tmp_path, **fields):
     """Servos of a config on a started mock board; return (servos, log path)."""
     log = tmp_path / 'mock.csv'
     cfg = ServoDriverConfig(hardware='mock', mock_log=str(log), encoder='none', **fields)
-    bus = MockBus(cfg.mock_log)
-    servos = sv.Servos(cfg, open_board(cfg, bus), now=0.0)
+    bus = FakePca9685(cfg.mock_log)
+    servos = sv.Pca9685Servos(cfg, open_board(cfg, bus), now=0.0)
     servos.start(0.0)
     return servos, log, bus
 

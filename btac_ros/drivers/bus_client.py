@@ -2,52 +2,37 @@
 
 Feetech: ``scservo_sdk`` (``feetech-servo-sdk``, the SDK LeRobot uses); Dynamixel:
 ``dynamixel_sdk`` (Robotis), protocol 2.0. Both open the port with pyserial, so a
-pseudo-terminal (:class:`btac_ros.drivers.bus_server.BusServer`) stands in for
+pseudo-terminal (:class:`btac_ros.drivers.fake_bus.FakeBus`) stands in for
 ``/dev/ttyUSB0``. One bus transaction per direction per period:
 
-* :meth:`ServoBus.write_goals`: every goal position in one sync write (0x83);
-* :meth:`ServoBus.read_present`: present position, speed and load of every servo in one
+* :meth:`BusClient.write_goals`: every goal position in one sync write (0x83);
+* :meth:`BusClient.read_present`: present position, speed and load of every servo in one
   sync read (0x82), retried ``retries`` times; the SCS series has no sync read in its
   firmware, so there it is one read per servo (the SDK's readTxRx).
 
 scservo_sdk keeps the byte order in a module global (``PacketHandler(end)``): every servo
 on one Feetech bus must share it (all STS, or all SCS).
 """
+import importlib
 import termios
 
 import serial
-
-from btac_ros.drivers import dynamixel, feetech
 
 SUCCESS = 0  # COMM_SUCCESS of both SDKs
 PORT_ERRORS = (serial.SerialException, OSError, termios.error)
 
 
-def vendor_module(vendor):
-    """Return the protocol module of ``vendor`` ('feetech' or 'dynamixel')."""
-    return feetech if vendor == 'feetech' else dynamixel
+class BusClient:
+    """One open bus of a vendor's ``protocol`` on ``port``; ``models``: {id: model name}."""
 
-
-class ServoBus:
-    """One open bus of ``vendor`` on ``port``; ``models``: {id: model name}."""
-
-    def __init__(self, vendor, port, baudrate, models, retries=2):
-        self.vendor = vendor
-        self.protocol = vendor_module(vendor)
-        self.models = {i: self.protocol.MODELS[m] for i, m in models.items()}
+    def __init__(self, protocol, port, baudrate, models, retries=2):
+        self.protocol = protocol
+        self.models = {i: protocol.models[m] for i, m in models.items()}
         self.retries = retries
         self.failed_reads = 0
         self.port_errors = 0  # reads and writes the serial port itself refused
-        if vendor == 'feetech':
-            import scservo_sdk as sdk
-            ends = {m.big_endian for m in self.models.values()} or {False}
-            if len(ends) > 1:
-                raise ValueError('models: STS (little-endian) and SCS (big-endian) servos '
-                                 'cannot share one Feetech bus')
-            self.handler = sdk.PacketHandler(1 if ends.pop() else 0)
-        else:
-            import dynamixel_sdk as sdk
-            self.handler = sdk.PacketHandler(2.0)
+        sdk = importlib.import_module(protocol.sdk_module)
+        self.handler = protocol.packet_handler(sdk, list(self.models.values()))
         self.sdk = sdk
         self.port = sdk.PortHandler(port)
         if not self.port.openPort():
@@ -55,7 +40,7 @@ class ServoBus:
         if not self.port.setBaudRate(baudrate):
             self.port.closePort()
             raise OSError(f'{port}: baud rate {baudrate} not supported')
-        self._words = 2 if vendor == 'feetech' else 4
+        self._words = protocol.goal_width
 
     def close(self):
         """Close the port."""
@@ -69,7 +54,7 @@ class ServoBus:
 
     def model_name(self, number):
         """Return the model name of a model number, or 'unknown <n>'."""
-        for name, m in self.protocol.MODELS.items():
+        for name, m in self.protocol.models.items():
             if m.number == number:
                 return name
         return f'unknown {number}'
@@ -101,12 +86,9 @@ class ServoBus:
         return out
 
     def _read_once(self, ids):
-        if self.vendor == 'feetech':
-            address, length = self.models[ids[0]].present_position, 6
-        else:
-            address, length = self.models[ids[0]].present_load, 10
+        address, length = self.protocol.present_block(self.models[ids[0]])
         raw = {}
-        if self.vendor == 'dynamixel' or all(self.models[i].sync_read for i in ids):
+        if all(self.protocol.has_sync_read(self.models[i]) for i in ids):
             group = self.sdk.GroupSyncRead(self.port, self.handler, address, length)
             for i in ids:
                 group.addParam(i)
@@ -135,15 +117,20 @@ class ServoBus:
             return None
         if result != SUCCESS or len(data) != length:
             return None
-        if self.vendor == 'feetech':
-            return data[0] / 10.0, float(data[-1]), error
-        try:
-            bits, result, _ = self.handler.read1ByteTxRx(self.port, servo_id, m.hardware_error)
-        except PORT_ERRORS:
-            self.port_errors += 1
-            return None
-        return (data[0] | data[1] << 8) / 10.0, float(data[-1]), bits if result == SUCCESS \
-            else 0
+        failed = []
+
+        def read_hardware_error():
+            try:
+                bits, result, _ = self.handler.read1ByteTxRx(
+                    self.port, servo_id, getattr(m, self.protocol.hardware_error))
+            except PORT_ERRORS:
+                self.port_errors += 1
+                failed.append(True)
+                return None
+            return bits if result == SUCCESS else None
+
+        health = self.protocol.health(data, error, read_hardware_error)
+        return None if failed else health
 
     def write_torque_limit(self, ids, fraction):
         """Write the torque limit (0..1 of the model's range) of ``ids`` (one sync write)."""
@@ -175,19 +162,7 @@ class ServoBus:
         return next(iter(self.models.values())).goal_position
 
     def _encode(self, servo_id, value, size):
-        m = self.models[servo_id]
-        if self.vendor == 'feetech':
-            return feetech.word(value & 0xFFFF, m)
-        return (value % (1 << 8 * size)).to_bytes(size, 'little')
+        return self.protocol.encode(self.models[servo_id], value, size)
 
     def _decode_present(self, servo_id, data):
-        m = self.models[servo_id]
-        if self.vendor == 'feetech':
-            pos = feetech.unword(data[0:2], m)
-            speed = feetech.signed(feetech.unword(data[2:4], m), 15)
-            load = feetech.signed(feetech.unword(data[4:6], m), m.load_sign_bit)
-            return pos, speed, load
-        load = int.from_bytes(data[0:2], 'little', signed=True)
-        speed = int.from_bytes(data[2:6], 'little', signed=True)
-        pos = int.from_bytes(data[6:10], 'little', signed=True)
-        return pos, speed, load
+        return self.protocol.decode_present(self.models[servo_id], data)

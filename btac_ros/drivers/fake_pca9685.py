@@ -1,6 +1,6 @@
 """An in-memory PCA9685 behind the smbus2 calls the driver uses, with a log of every write.
 
-:class:`MockBus` answers like ``smbus2.SMBus`` with one PCA9685 at its default address 0x40
+:class:`FakePca9685` answers like ``smbus2.SMBus`` with one PCA9685 at its default address 0x40
 (no address jumpers bridged): another address raises ``OSError(EREMOTEIO)`` as the Linux
 I2C driver does when no device acknowledges. The register file follows the datasheet where
 the driver depends on it: power-on MODE1 = SLEEP | ALLCALL and MODE2 = OUTDRV; PRE_SCALE
@@ -20,7 +20,7 @@ POWER_ON = {reg.MODE1: reg.SLEEP | reg.ALLCALL, reg.MODE2: reg.OUTDRV, reg.PRE_S
 LOG_HEADER = 'register,value'
 
 
-class MockBus:
+class FakePca9685:
     """One I2C bus with one PCA9685 on it; the smbus2.SMBus methods the driver calls."""
 
     def __init__(self, log_path='', address=DEFAULT_ADDRESS):

@@ -10,7 +10,7 @@ Open loop: a hobby servo reports no angle, so the reported joint state is the la
   (joint_high, pulse_high_us), and is written as LEDn_ON = 0, LEDn_OFF = its counts.
 * ``command_timeout`` s without a valid command: ``hold`` keeps the targets, ``relax``
   sets every channel full off until the next command.
-* :meth:`Servos.close`: to ``rest_pose``, or full off when it is empty.
+* :meth:`Pca9685Servos.close`: to ``rest_pose``, or full off when it is empty.
 * An I2C write that fails at run time (a loose wire, a brown-out of the board) is counted
   under I2C_ERRORS and the driver goes on; the next command writes every channel again.
 """
@@ -27,7 +27,7 @@ def pulse_us(angle, low, high, pulse_low, pulse_high):
     return pulse_low + (angle - low) / (high - low) * (pulse_high - pulse_low)
 
 
-class Servos(ServoGroup):
+class Pca9685Servos(ServoGroup):
     """The joints of a :class:`ServoDriverConfig` on one started :class:`PCA9685`."""
 
     def __init__(self, cfg, board, now):

@@ -1,15 +1,15 @@
 """A serial servo bus on a pseudo-terminal: Feetech or Dynamixel 2.0, byte for byte.
 
-:class:`BusServer` opens a pty (``os.openpty``); a driver opens :attr:`BusServer.path` as it
+:class:`FakeBus` opens a pty (``os.openpty``); a driver opens :attr:`FakeBus.path` as it
 would open ``/dev/ttyUSB0``. A thread answers every instruction as the servos on a real bus
 do: ping, read, write, sync read (one status per servo, in order), sync write (no answer),
 with the vendor's checksum (Feetech) or CRC-16 and byte stuffing (Dynamixel), the status
 error bits and the servo's return delay. A packet with a bad checksum gets no answer, as on
 hardware.
 
-Each :class:`BusServo` is a register file. Whatever backs the joints (a PyBullet robot, or
+Each :class:`FakeServo` is a register file. Whatever backs the joints (a PyBullet robot, or
 ``ideal=True``: every servo at its goal at once) reads its goal and torque switch and writes
-its present position, speed, load, voltage and temperature, under :attr:`BusServer.lock`.
+its present position, speed, load, voltage and temperature, under :attr:`FakeBus.lock`.
 
 Faults, on request: ``silent`` (a servo that never answers), ``drop`` (the next n answers
 lost), ``corrupt`` (the next n answers with a wrong checksum), and a servo's temperature,
@@ -21,36 +21,31 @@ import threading
 import time
 import tty
 
-from btac_ros.drivers import dynamixel, feetech
-
-VENDORS = ('feetech', 'dynamixel')
 
 
-class BusServo:
-    """One servo's register file on a bus of ``vendor``; model from the vendor's MODELS."""
+class FakeServo:
+    """One servo's register file on a bus of a vendor's ``protocol``; ``model``: its name."""
 
-    def __init__(self, vendor, model, servo_id):
-        self.vendor = vendor
-        self.model = (feetech if vendor == 'feetech' else dynamixel).MODELS[model]
+    def __init__(self, protocol, model, servo_id):
+        self.protocol = protocol
+        self.model = protocol.models[model]
         self.id = servo_id
         self.registers = bytearray(256)
         self.write_value(self.model.model_number, self.model.number, 2)
-        self.voltage = 7.4 if vendor == 'feetech' else 5.0
+        self.voltage = protocol.fake_voltage
         self.temperature = 30.0
+        self._error = 0
         self.writes = 0  # instructions that wrote to this servo
         self.moves = []  # present positions (ticks) a hand moves it to, one per present read
 
     # -- values in the vendor's encoding --------------------------------------------------
-    def _little(self):
-        return self.vendor == 'dynamixel' or not self.model.big_endian
-
     def read_value(self, address, size):
         data = self.registers[address:address + size]
-        return int.from_bytes(data, 'little' if self._little() else 'big')
+        return int.from_bytes(data, self.protocol.byteorder(self.model))
 
     def write_value(self, address, value, size):
         self.registers[address:address + size] = (value % (1 << 8 * size)).to_bytes(
-            size, 'little' if self._little() else 'big')
+            size, self.protocol.byteorder(self.model))
 
     @property
     def torque(self):
@@ -60,20 +55,13 @@ class BusServo:
     @property
     def goal(self):
         """Return the goal position in ticks."""
-        return self.read_value(self.model.goal_position, 2 if self.vendor == 'feetech' else 4)
+        return self.read_value(self.model.goal_position, self.protocol.goal_width)
 
     def set_present(self, ticks, speed=0, load=0):
         """Set present position (ticks), speed and load (the vendor's units, signed)."""
-        m = self.model
-        if self.vendor == 'feetech':
-            self.write_value(m.present_position, int(ticks) & 0xFFFF, 2)
-            self.write_value(m.present_position + 2, feetech.sign_magnitude(int(speed), 15), 2)
-            self.write_value(m.present_position + 4,
-                             feetech.sign_magnitude(int(load), m.load_sign_bit), 2)
-        else:
-            self.write_value(m.present_load + 6, int(ticks), 4)
-            self.write_value(m.present_load + 2, int(speed), 4)
-            self.write_value(m.present_load, int(load), 2)
+        for address, value, size in self.protocol.present_registers(self.model, ticks, speed,
+                                                                    load):
+            self.write_value(address, value, size)
 
     def follow(self):
         """Act as an ideal servo: present position = goal while torque is on."""
@@ -82,13 +70,12 @@ class BusServo:
 
     @property
     def voltage(self):
-        return self.read_value(self.model.present_voltage, 1 if self.vendor == 'feetech'
-                               else 2) / 10.0
+        return self.read_value(self.model.present_voltage, self.protocol.voltage_width) / 10.0
 
     @voltage.setter
     def voltage(self, volts):
         self.write_value(self.model.present_voltage, int(round(volts * 10)),
-                         1 if self.vendor == 'feetech' else 2)
+                         self.protocol.voltage_width)
 
     @property
     def temperature(self):
@@ -101,32 +88,27 @@ class BusServo:
     @property
     def error(self):
         """Return the hardware error bits this servo reports (set them to inject a fault)."""
-        if self.vendor == 'dynamixel':
-            return self.registers[self.model.hardware_error]
-        return getattr(self, '_error', 0)
+        register = self.protocol.hardware_error
+        return self.registers[getattr(self.model, register)] if register else self._error
 
     @error.setter
     def error(self, bits):
-        if self.vendor == 'dynamixel':
-            self.registers[self.model.hardware_error] = bits
+        register = self.protocol.hardware_error
+        if register:
+            self.registers[getattr(self.model, register)] = bits
         else:
             self._error = bits
 
     def status_error(self):
         """Return the error byte of this servo's status packets."""
-        if self.vendor == 'dynamixel':
-            return dynamixel.ALERT if self.error else 0
-        return self.error
+        return self.protocol.status_error(self.error)
 
 
-class BusServer:
-    """Serve ``servos`` ({id: BusServo}) of one ``vendor`` on a pty until :meth:`close`."""
+class FakeBus:
+    """Serve ``servos`` ({id: FakeServo}) of one vendor's ``protocol`` on a pty until closed."""
 
-    def __init__(self, vendor, servos, return_delay_us=0.0, ideal=False):
-        if vendor not in VENDORS:
-            raise ValueError(f'vendor must be one of {", ".join(VENDORS)}, got {vendor!r}')
-        self.vendor = vendor
-        self.protocol = feetech if vendor == 'feetech' else dynamixel
+    def __init__(self, protocol, servos, return_delay_us=0.0, ideal=False):
+        self.protocol = protocol
         self.servos = dict(servos)
         self.return_delay = return_delay_us * 1e-6
         self.ideal = ideal  # every servo at its goal as soon as it is written (torque on)
@@ -141,7 +123,8 @@ class BusServer:
         tty.setraw(self._slave)
         self.path = os.ttyname(self._slave)
         self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._serve, name=f'{vendor}-bus', daemon=True)
+        self._thread = threading.Thread(target=self._serve, name=f'{protocol.name}-bus',
+                                        daemon=True)
         self._thread.start()
 
     def close(self):
@@ -206,9 +189,7 @@ class BusServer:
         os.write(self._master, reply)
 
     def _status(self, servo, params=b''):
-        if self.vendor == 'feetech':
-            return feetech.packet(servo.id, servo.status_error(), params)
-        return dynamixel.status(servo.id, servo.status_error(), params)
+        return self.protocol.status(servo.id, servo.status_error(), params)
 
     def _live(self, servo_id):
         servo = self.servos.get(servo_id)
@@ -216,15 +197,14 @@ class BusServer:
 
     def _read(self, servo, address, length):
         """Return the status packet of a read; a read of the position takes the next move."""
-        position = servo.model.present_position if self.vendor == 'feetech' \
-            else servo.model.present_load + 6
+        position = self.protocol.position_address(servo.model)
         if servo.moves and address <= position < address + length:
             servo.set_present(servo.moves.pop(0))
         return self._status(servo, bytes(servo.registers[address:address + length]))
 
     def _address_length(self, params):
         """Return (address, length, the rest) of a read or sync packet's parameters."""
-        width = 1 if self.vendor == 'feetech' else 2
+        width = self.protocol.address_width
         if len(params) < 2 * width:
             return 0, 0, b''
         address = int.from_bytes(params[:width], 'little')
@@ -238,9 +218,7 @@ class BusServer:
             servo = self._live(servo_id)
             if servo is None:
                 return []
-            number = servo.model.number.to_bytes(2, 'little') + b'\x2d' \
-                if self.vendor == 'dynamixel' else b''
-            return [self._status(servo, number)]
+            return [self._status(servo, p.ping_params(servo.model))]
         if code == p.READ:
             servo = self._live(servo_id)
             address, length, _ = addr_len(params)
@@ -248,8 +226,8 @@ class BusServer:
                 return []
             return [self._read(servo, address, length)]
         if code == p.WRITE:
-            width = 1 if self.vendor == 'feetech' else 2
-            address = params[0] if width == 1 else params[0] | params[1] << 8
+            width = p.address_width
+            address = int.from_bytes(params[:width], 'little')
             data = params[width:]
             targets = self.servos.values() if servo_id == p.BROADCAST else \
                 [s for s in (self._live(servo_id),) if s is not None]
@@ -268,8 +246,7 @@ class BusServer:
                     servo.writes += 1
             return []
         if code == p.SYNC_READ:
-            if self.vendor == 'feetech' and not all(
-                    s.model.sync_read for s in self.servos.values()):
+            if not all(p.has_sync_read(s.model) for s in self.servos.values()):
                 return []  # SCS firmware: no sync read
             address, length, ids = addr_len(params)
             return [self._read(s, address, length)

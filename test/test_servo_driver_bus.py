@@ -36,9 +36,11 @@ def graph_env(tmp_path):
     kids.close()
 
 
-@pytest.mark.parametrize('vendor', list(MODELS))
-def test_measured_joint_states_a_silent_servo_and_torque_off_at_exit(graph_env, vendor):
+@pytest.fixture(params=list(MODELS))
+def driven(graph_env, request):
+    """Yield (probe, servos, server, proc): servo_driver on a two-servo bus, at 0 and 0.5 rad."""
     kids, probe = graph_env
+    vendor = request.param
     servos = {i: FakeServo(protocol(vendor), MODELS[vendor], i) for i in (1, 2)}
     servos[1].set_present(2048)          # 0 rad with the default calibration (1722..2374)
     servos[2].set_present(2374)          # 0.5 rad
@@ -47,34 +49,54 @@ def test_measured_joint_states_a_silent_servo_and_torque_off_at_exit(graph_env, 
                                               port=server.path, encoder='none',
                                               retries=1))
         probe.wait_state([0.0, 0.5], timeout=20)
-        assert all(s.torque for s in servos.values())
-        probe.send([0.25, -0.5])
-        probe.wait_state([326 / 652 * 0.5, -0.5])
-        assert [s.goal for s in servos.values()] == [2211, 1722]
-        state = probe.states[-1]
-        assert len(state.velocity) == len(state.effort) == 2
-        # Silent: no joint state at all (the learner goes STALE), /diagnostics names it.
-        server.silent.add(2)
-        probe.g.spin_for(0.5)
-        count = len(probe.states)
-        probe.diagnostics.clear()
-        wait_for(lambda: any(b'\x02' == d.level and 'servo 2 not answering' in d.message
-                             for d in probe.diagnostics), 10, probe.g.spin, 'ERROR servo 2')
-        assert len(probe.states) <= count + 1
-        server.silent.clear()
-        wait_for(lambda: len(probe.states) > count + 5, 10, probe.g.spin, 'joint states back')
-        # Overheating: held with torque off, named on /diagnostics; the other one goes on.
-        servos[1].temperature = 85
-        probe.diagnostics.clear()
-        wait_for(lambda: any(b'\x02' == d.level and 'servo 1 held, torque off: temperature 85'
-                             in d.message for d in probe.diagnostics), 10, probe.g.spin,
-                 'ERROR servo 1 held')
-        # A sync write has no status packet: the bus may take it a moment after the log.
-        wait_for(lambda: not servos[1].torque, 5, probe.g.spin, 'servo 1 torque off')
-        assert servos[2].torque
-        proc.send_signal(signal.SIGINT)
-        assert proc.wait(20) == 0, kids.log('driver')
-        assert not any(s.torque for s in servos.values())
+        yield probe, servos, server, proc
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGINT)
+            proc.wait(20)
+
+
+def test_joint_states_are_measured_and_commands_calibrated(driven):
+    probe, servos, _, _ = driven
+    assert all(s.torque for s in servos.values())
+    probe.send([0.25, -0.5])
+    probe.wait_state([326 / 652 * 0.5, -0.5])
+    assert [s.goal for s in servos.values()] == [2211, 1722]
+    state = probe.states[-1]
+    assert len(state.velocity) == len(state.effort) == 2
+
+
+def test_a_silent_servo_stops_joint_states_and_is_named(driven):
+    probe, _, server, _ = driven
+    # Silent: no joint state at all (the learner goes STALE), /diagnostics names it.
+    server.silent.add(2)
+    probe.g.spin_for(0.5)
+    count = len(probe.states)
+    probe.diagnostics.clear()
+    wait_for(lambda: any(b'\x02' == d.level and 'servo 2 not answering' in d.message
+                         for d in probe.diagnostics), 10, probe.g.spin, 'ERROR servo 2')
+    assert len(probe.states) <= count + 1
+    server.silent.clear()
+    wait_for(lambda: len(probe.states) > count + 5, 10, probe.g.spin, 'joint states back')
+
+
+def test_an_overheating_servo_is_held_with_torque_off(driven):
+    probe, servos, _, _ = driven
+    servos[1].temperature = 85
+    probe.diagnostics.clear()
+    wait_for(lambda: any(b'\x02' == d.level and 'servo 1 held, torque off: temperature 85'
+                         in d.message for d in probe.diagnostics), 10, probe.g.spin,
+             'ERROR servo 1 held')
+    # A sync write has no status packet: the bus may take it a moment after the log.
+    wait_for(lambda: not servos[1].torque, 5, probe.g.spin, 'servo 1 torque off')
+    assert servos[2].torque
+
+
+def test_torque_goes_off_at_exit(driven):
+    _, servos, _, proc = driven
+    assert all(s.torque for s in servos.values())
+    proc.send_signal(signal.SIGINT)
+    assert proc.wait(20) == 0
+    assert not any(s.torque for s in servos.values())
 
 
 @pytest.mark.parametrize('vendor', list(MODELS))

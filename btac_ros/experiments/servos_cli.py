@@ -78,7 +78,7 @@ def scan(args):
             name = bus.model_name(number)
             present = ''
             if not name.startswith('unknown'):
-                bus.models[i] = bus.protocol.MODELS[name]
+                bus.models[i] = bus.protocol.models[name]
                 got = bus.read_present([i]).get(i)
                 present = f', present position {got[0]} ticks' if got else ''
             print(f'  id {i:3d}: {name} (model number {number}){present}')

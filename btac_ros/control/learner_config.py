@@ -9,7 +9,6 @@ A bad value raises :class:`ConfigError` naming the parameter.
 from dataclasses import dataclass
 import hashlib
 import json
-import math
 
 from btac_ros.control import progress
 from btac_ros.control.contract import ENCODER_BITS, JOY, MAX_JOINTS, MODES, ODOM, POSE
@@ -29,7 +28,7 @@ LAYOUT_FIELDS = ('joints', 'positions', 'joint_low', 'joint_high', 'algorithm', 
 _ROBOT = paper.PAPER_ROBOT
 _TASK = paper.PAPER_TASK
 # One wheel pulse (sec. 5: 200 pulses per turn of a 3 cm wheel), the default reward unit.
-PULSE_M = math.pi * _TASK.wheel_diameter / _TASK.pulses_per_rev
+PULSE_M = _TASK.metres_per_pulse
 
 
 def _rate_doc(name):
@@ -286,7 +285,7 @@ class LearnerConfig:
     @property
     def metres_per_pulse(self):
         """Return the floor distance of one pulse: pi * wheel_diameter / pulses_per_rev (m)."""
-        return math.pi * self.wheel_diameter / self.pulses_per_rev
+        return paper.metres_per_pulse(self.wheel_diameter, self.pulses_per_rev)
 
     def learner_hash(self):
         """Return a hash of the fields that fix the meaning and shape of the parameters.

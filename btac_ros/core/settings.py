@@ -156,6 +156,16 @@ class RobotTask:
     control_period: float = setting(0.2, 'control period in s (sec. 5: "about 0.2 sec")')
     steps: int = setting(3000, 'steps of one learning run (sec. 5: 3,000 steps)')
 
+    @property
+    def metres_per_pulse(self):
+        """Return the floor distance of one pulse of the paper's wheel (m)."""
+        return metres_per_pulse(self.wheel_diameter, self.pulses_per_rev)
+
+
+def metres_per_pulse(diameter, pulses_per_rev):
+    """Return the floor distance of one pulse of a wheel: pi * diameter / pulses_per_rev (m)."""
+    return math.pi * diameter / pulses_per_rev
+
 
 PAPER_TASK = RobotTask()
 MAX_JOINTS = 32

@@ -39,7 +39,6 @@ Outputs in ``--out``: ``distance.csv`` (robot,algorithm,seed,step,distance_cm; '
 the hand-written reference), ``distance.png``, and a summary on stdout.
 """
 import csv
-import math
 import pathlib
 import sys
 import time
@@ -55,6 +54,7 @@ from btac_ros.experiments import executors
 from btac_ros.experiments.args import add_no_plot, comma_list, fail, nonnegative_int, \
     positive_int, robot_list
 from btac_ros.robots.models import label, model, ROBOTS
+from btac_ros.robots.wheel import CM_PER_PULSE
 
 DEFAULT_LAYOUT = LearnerConfig().tree_layout  # 'btac' = config/learner.yaml's tree_layout
 MAX_ACTOR_MB = LearnerConfig().max_actor_mb
@@ -71,7 +71,6 @@ DEFAULT_ALGORITHMS_C = ('btac', 'btac-factored', 'flat-factored', 'random')
 DEFAULT_STEPS = {'a': PAPER_TASK.steps, 'b': PAPER_TASK.steps, 'c': 5000}
 SPEED_WINDOW = 200  # steps of the trailing window that defines "gait speed at step t"
 LAST = 1000  # the summary's "distance over the last 1000 steps"
-CM_PER_PULSE = math.pi * PAPER_TASK.wheel_diameter / PAPER_TASK.pulses_per_rev * 100.0
 # Rough CPU ms per step (benchmarks/bench_robot.py), only to start the longest tasks first.
 STEP_COST_MS = {'a': 1.25, 'b': 1.45, 'c': 4.0, 'flat': 0.085, 'random': 0.0, 'gait': 0.0}
 JOINT_COST_MS = 0.5  # a robot file's robot: per servo joint (C: 4.0 ms for 8)

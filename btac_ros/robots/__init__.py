@@ -1,4 +1,5 @@
-"""Simulated hobby-servo crawling robots A, B and C (PyBullet), without ROS.
+"""Simulated hobby-servo crawling robots (PyBullet), without ROS: A, B, C and your own.
 
-The robot list and each robot's definition are in :mod:`btac_ros.robots.models`.
+Where a command gets its robot: :mod:`btac_ros.robots.models` (a name or a robot file,
+:mod:`btac_ros.robots.robot_file`).
 """

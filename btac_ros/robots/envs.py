@@ -5,12 +5,12 @@ wraps. Registered as ``gym.make('btac_ros.robots.envs:CrawlerA-v0')`` (and ``Cra
 ``CrawlerC-v0``).
 """
 import gymnasium as gym
-from gymnasium import spaces
 import numpy as np
 
 from btac_ros.core.reward import clip_reward
 from btac_ros.robots.crawler import CrawlerSim
 from btac_ros.robots.models import ROBOTS
+from btac_ros.robots.spaces import check_modes, JointSpaces
 
 
 class CrawlerEnv(gym.Env):
@@ -55,10 +55,7 @@ class CrawlerEnv(gym.Env):
     def __init__(self, robot='a', *, obs='index', action='discrete', measured=False,
                  max_episode_steps=3000, servo=None, render_mode=None, urdf_path=None,
                  variant=0):
-        if obs not in ('index', 'angle'):
-            raise ValueError(f"obs must be 'index' or 'angle', got {obs!r}")
-        if action not in ('discrete', 'multi'):
-            raise ValueError(f"action must be 'discrete' or 'multi', got {action!r}")
+        check_modes(obs, action)
         if render_mode not in (None, 'human'):
             raise ValueError(f"render_mode must be None or 'human', got {render_mode!r}")
         if int(max_episode_steps) != max_episode_steps or max_episode_steps < 1:
@@ -71,45 +68,25 @@ class CrawlerEnv(gym.Env):
         self.action_mode = action
         self.measured = bool(measured)
         self.max_episode_steps = int(max_episode_steps)
-        n = self.sim.servo.positions
-        self.n_positions = n
-        self.n_joints = k = self.sim.n_joints
-        self._shape = (n,) * k
-        self.n_actions = n ** k
         low, high = self.sim.joint_limits
-        if obs == 'index':
-            self.observation_space = spaces.MultiDiscrete([n] * k)
-        else:
-            self.observation_space = spaces.Box(low, high, shape=(k,), dtype=np.float64)
-        if action == 'discrete':
-            self.action_space = spaces.Discrete(self.n_actions)
-        else:
-            self.action_space = spaces.MultiDiscrete([n] * k)
+        self.spaces = JointSpaces(self.sim.n_joints, self.sim.servo.positions, low, high, obs,
+                                  action)
+        self.n_positions, self.n_joints = self.spaces.n_positions, self.spaces.n_joints
+        self._shape, self.n_actions = self.spaces.shape, self.spaces.n_actions
+        self.observation_space = self.spaces.observation_space
+        self.action_space = self.spaces.action_space
+        k = self.n_joints
         self._index = np.zeros(k, dtype=np.int64)
         self._t = 0
         self._count = 0
 
     def decode_action(self, action):
         """Return the joint indices (i1, ..., iN), int64[N], of ``action`` (ValueError if bad)."""
-        n, k, top = self.n_positions, self.n_joints, self.n_actions - 1
-        a = np.asarray(action)
-        if self.action_mode == 'discrete':
-            if a.shape != () or not np.issubdtype(a.dtype, np.integer) or \
-                    isinstance(action, (bool, np.bool_)):
-                raise ValueError(f'action must be an int in 0..{top}, got {action!r}')
-            flat = int(a)
-            if not 0 <= flat <= top:
-                raise ValueError(f'action must be an int in 0..{top}, got {action!r}')
-            return np.array(np.unravel_index(flat, self._shape), dtype=np.int64)
-        if a.shape != (k,) or not np.issubdtype(a.dtype, np.integer):
-            raise ValueError(f'action must be {k} ints in 0..{n - 1}, got {action!r}')
-        if np.any(a < 0) or np.any(a >= n):
-            raise ValueError(f'action must be {k} ints in 0..{n - 1}, got {action!r}')
-        return a.astype(np.int64)
+        return self.spaces.decode(action)
 
     def encode_action(self, index):
         """Return the flat (row-major) action of the joint indices ``index``."""
-        return int(np.ravel_multi_index(tuple(index), self._shape))
+        return self.spaces.encode(index)
 
     def _observe(self):
         if self.measured:

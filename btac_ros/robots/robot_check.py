@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from btac_ros.robots.wheel import MeasuringWheel
+from btac_ros.robots.wheel import CM_PER_PULSE
 
 SETTLE_S = 1.0        # s of physics at the middle pose, after the crawler's own settling
 SWEEP_S = 1.0         # s to let a joint move to one end of its range
@@ -20,7 +20,6 @@ REACH_TOL = 0.1       # a joint reaches a limit within this fraction of its rang
 FALLEN_DEG = 60.0     # a base tilted more than this has fallen over
 SINK_M = 0.01         # a contact deeper than this is sinking into the floor
 MAX_SPEED = 10.0      # m/s: a base faster than this has exploded
-CM_PER_PULSE = MeasuringWheel().metres_per_pulse * 100.0
 
 
 class RobotCheckError(ValueError):

@@ -8,7 +8,10 @@ turning on the spot do not turn it.
 """
 import math
 
-from btac_ros.core.settings import PAPER_TASK
+from btac_ros.core.settings import metres_per_pulse, PAPER_TASK
+
+CM_PER_PULSE = PAPER_TASK.metres_per_pulse * 100.0
+"""The paper's wheel (sec. 5): cm of floor per pulse."""
 
 
 class MeasuringWheel:
@@ -27,7 +30,7 @@ class MeasuringWheel:
     @property
     def metres_per_pulse(self):
         """Return the floor distance of one pulse, pi * diameter / pulses_per_rev (m)."""
-        return math.pi * self.diameter / self.pulses_per_rev
+        return metres_per_pulse(self.diameter, self.pulses_per_rev)
 
     def reset(self):
         """Zero the wheel's rotation and the count."""

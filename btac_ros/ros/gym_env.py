@@ -41,7 +41,6 @@ import time
 import weakref
 
 import gymnasium as gym
-from gymnasium import spaces
 import numpy as np
 
 from btac_ros.control import contract as c, inputs
@@ -50,6 +49,7 @@ from btac_ros.control.lockstep import make_tag, ObservationPairer, split_wheel_c
     stamp_ns
 from btac_ros.control.processes import start as start_process, stop as stop_process
 from btac_ros.core.reward import clip_reward
+from btac_ros.robots.spaces import check_modes, JointSpaces
 
 MODES = c.MODES
 SPIN = 0.005  # s per executor spin while waiting
@@ -66,9 +66,7 @@ class RosRobotEnv(gym.Env):
                  timeout=10.0, start_timeout=30.0, resend_timeout=0.25, log_dir=None):
         if mode not in MODES:
             raise ValueError(f'mode must be one of {MODES}, got {mode!r}')
-        if obs not in ('index', 'angle') or action not in ('discrete', 'multi'):
-            raise ValueError(f"obs must be 'index' or 'angle' and action 'discrete' or "
-                             f"'multi', got {obs!r}, {action!r}")
+        check_modes(obs, action)
         if launch_simulator and mode == 'realtime':
             raise ValueError('launch_simulator needs mode=lockstep (a realtime env talks to '
                              'a driver that runs on its own)')
@@ -87,12 +85,12 @@ class RosRobotEnv(gym.Env):
         if self.low.shape != (self.n_joints,) or self.high.shape != (self.n_joints,):
             raise ValueError(f'low and high need one angle per joint ({self.n_joints})')
         self._angles = np.linspace(self.low, self.high, self.n_positions, axis=1)
-        self._shape = (self.n_positions,) * self.n_joints
-        n, k = self.n_positions, self.n_joints
-        self.observation_space = spaces.MultiDiscrete([n] * k) if obs == 'index' else \
-            spaces.Box(self.low, self.high, shape=(k,), dtype=np.float64)
-        self.action_space = spaces.Discrete(n ** k) if action == 'discrete' else \
-            spaces.MultiDiscrete([n] * k)
+        self.spaces = JointSpaces(self.n_joints, self.n_positions, self.low, self.high, obs,
+                                  action)
+        self._shape = self.spaces.shape
+        k = self.n_joints
+        self.observation_space = self.spaces.observation_space
+        self.action_space = self.spaces.action_space
         self.max_episode_steps = int(max_episode_steps)
         self.control_period, self.timeout = float(control_period), float(timeout)
         self.start_timeout = float(start_timeout)
@@ -234,12 +232,7 @@ class RosRobotEnv(gym.Env):
     # -- actions and observations ---------------------------------------------------------
     def decode_action(self, action):
         """Return the joint indices (int64[N]) of ``action``; ValueError if it is not one."""
-        if not self.action_space.contains(np.asarray(action) if self.action_mode == 'multi'
-                                          else action):
-            raise ValueError(f'action {action!r} is not in {self.action_space}')
-        if self.action_mode == 'discrete':
-            return np.array(np.unravel_index(int(action), self._shape), dtype=np.int64)
-        return np.asarray(action, dtype=np.int64)
+        return self.spaces.decode(action)
 
     def _observe(self, index):
         if self.obs_mode == 'angle':

@@ -8,17 +8,13 @@ fault found while opening the hardware is a
 from dataclasses import dataclass
 
 from btac_ros.control.contract import MAX_JOINTS
-from btac_ros.core.settings import check, is_finite_number, setting
+from btac_ros.core.settings import check, is_finite_number, is_int, setting
 from btac_ros.drivers import pca9685, vendors
 
 HARDWARE = ('pca9685', 'mock') + vendors.NAMES
 ENCODERS = ('auto', 'gpio', 'serial', 'none')
 ON_TIMEOUT = ('hold', 'relax')
 MAX_SERVOS = pca9685.CHANNELS   # one board
-
-
-def _is_int(x):
-    return isinstance(x, int) and not isinstance(x, bool)
 
 
 @dataclass(frozen=True)
@@ -116,7 +112,7 @@ class ServoDriverConfig:
     def _check_pwm(self):
         joints = self.joints
         n = len(joints)
-        channels = self._per_joint('channels', _is_int, 'PCA9685 channels')
+        channels = self._per_joint('channels', is_int, 'PCA9685 channels')
         for c in channels:
             check(0 <= c < pca9685.CHANNELS, 'channels',
                   f'must be 0..{pca9685.CHANNELS - 1}, got {c}')
@@ -137,9 +133,9 @@ class ServoDriverConfig:
         for j in range(n):
             check(self.pulse_low_us[j] != self.pulse_high_us[j], 'pulse_high_us',
                   f'must differ from pulse_low_us for {joints[j]}')
-        check(_is_int(self.i2c_bus) and self.i2c_bus >= 0, 'i2c_bus',
+        check(is_int(self.i2c_bus) and self.i2c_bus >= 0, 'i2c_bus',
               f'must be an integer >= 0, got {self.i2c_bus!r}')
-        check(_is_int(self.i2c_address) and 0x03 <= self.i2c_address <= 0x77, 'i2c_address',
+        check(is_int(self.i2c_address) and 0x03 <= self.i2c_address <= 0x77, 'i2c_address',
               f'must be a 7-bit address 3..119 (0x03..0x77), got {self.i2c_address!r}')
 
     def _check_bus(self):
@@ -148,9 +144,9 @@ class ServoDriverConfig:
         check(isinstance(self.port, str) and self.port, 'port', 'must be a serial port path')
         if self.baudrate == 0:
             object.__setattr__(self, 'baudrate', protocol.default_baud)
-        check(_is_int(self.baudrate) and self.baudrate > 0, 'baudrate',
+        check(is_int(self.baudrate) and self.baudrate > 0, 'baudrate',
               f'must be an integer > 0 (0 = the vendor default), got {self.baudrate!r}')
-        ids = self._per_joint('ids', _is_int, 'integer bus ids')
+        ids = self._per_joint('ids', is_int, 'integer bus ids')
         for i in ids:
             check(0 <= i <= protocol.max_id, 'ids', f'must be 0..{protocol.max_id}, got {i}')
         twice = sorted({i for i in ids if ids.count(i) > 1})
@@ -167,7 +163,7 @@ class ServoDriverConfig:
         problem = protocol.check_models([protocol.models[m] for m in models])
         check(problem is None, 'models', problem)
         for name in ('ticks_low', 'ticks_high'):
-            ticks = self._per_joint(name, _is_int, 'integer ticks')
+            ticks = self._per_joint(name, is_int, 'integer ticks')
             for j, t in enumerate(ticks):
                 top = protocol.models[models[j]].max_ticks
                 check(0 <= t <= top, name, f'{t} for {joints[j]} must lie in 0..{top} '
@@ -183,7 +179,7 @@ class ServoDriverConfig:
               f'must exceed min_voltage, got {self.max_voltage} <= {self.min_voltage}')
         check(is_finite_number(self.torque_limit) and 0 < self.torque_limit <= 1,
               'torque_limit', f'must lie in (0, 1], got {self.torque_limit!r}')
-        check(_is_int(self.retries) and self.retries >= 0, 'retries',
+        check(is_int(self.retries) and self.retries >= 0, 'retries',
               f'must be an integer >= 0, got {self.retries!r}')
 
     def _check_common(self):
@@ -198,14 +194,14 @@ class ServoDriverConfig:
         for name in ('mock_log', 'serial_port'):
             check(isinstance(getattr(self, name), str), name, 'must be a string')
         pins = self.encoder_pins
-        check(isinstance(pins, (list, tuple)) and len(pins) == 2 and all(map(_is_int, pins))
+        check(isinstance(pins, (list, tuple)) and len(pins) == 2 and all(map(is_int, pins))
               and all(p >= 0 for p in pins), 'encoder_pins',
               f'must be two GPIO numbers [A, B], got {pins!r}')
         object.__setattr__(self, 'encoder_pins', tuple(pins))
-        check(_is_int(self.serial_baud) and self.serial_baud > 0, 'serial_baud',
+        check(is_int(self.serial_baud) and self.serial_baud > 0, 'serial_baud',
               f'must be an integer > 0, got {self.serial_baud!r}')
         check(isinstance(self.encoder_reverse, bool), 'encoder_reverse', 'must be true or false')
-        check(_is_int(self.encoder_max_jump) and self.encoder_max_jump > 0, 'encoder_max_jump',
+        check(is_int(self.encoder_max_jump) and self.encoder_max_jump > 0, 'encoder_max_jump',
               f'must be an integer > 0, got {self.encoder_max_jump!r}')
         check(is_finite_number(self.publish_rate) and self.publish_rate > 0, 'publish_rate',
               f'must be a finite number > 0, got {self.publish_rate!r}')

@@ -15,8 +15,9 @@ from btac_ros.control.contract import ENCODER_BITS, JOY, MAX_JOINTS, MODES, ODOM
 from btac_ros.core import settings as paper
 from btac_ros.core.agents import ALGORITHMS, estimate_actor_mb, STATE_CODINGS, TREE_LAYOUTS
 from btac_ros.core.state_coding import AUTO_CODING, resolve_coding
-from btac_ros.core.settings import check, ConfigError, from_values, is_finite_number, \
+from btac_ros.core.settings import check, ConfigError, from_values, is_finite_number, is_int, \
     param_table, RobotSettings, setting
+from btac_ros.core.validation import check_rate
 
 __all__ = ['ConfigError', 'from_values', 'LEARNER_PARAMS', 'LearnerConfig']
 
@@ -42,13 +43,9 @@ def _positive(cfg, *names):
               f'must be a finite number > 0, got {value!r}')
 
 
-def _is_int(value):
-    return isinstance(value, int) and not isinstance(value, bool)
-
-
 def _int(cfg, name, low=None):
     value = getattr(cfg, name)
-    check(_is_int(value), name, f'must be an integer, got {value!r}')
+    check(is_int(value), name, f'must be an integer, got {value!r}')
     if low is not None:
         check(value >= low, name, f'must be >= {low}, got {value}')
 
@@ -61,8 +58,10 @@ def _choice(cfg, name, choices):
 
 def _rate(cfg, name):
     value = getattr(cfg, name)
-    check(is_finite_number(value) and 0.0 <= value <= 1.0, name,
-          f'must lie in [0, 1], got {value!r}')
+    try:
+        check_rate(value, name, 0, 1)
+    except ValueError as exc:
+        raise ConfigError(name, str(exc).removeprefix(f'{name} ')) from None
 
 
 @dataclass(frozen=True)
@@ -234,9 +233,9 @@ class LearnerConfig:
         n = len(joints)
         object.__setattr__(self, 'joints', tuple(joints))
         positions = self.positions
-        if _is_int(positions):
+        if is_int(positions):
             positions = (positions,) * n
-        check(isinstance(positions, (list, tuple)) and all(map(_is_int, positions)),
+        check(isinstance(positions, (list, tuple)) and all(map(is_int, positions)),
               'positions', f'must be an integer or a list of integers, got {positions!r}')
         check(len(positions) == n, 'positions',
               f'must give one value per joint ({n}), got {len(positions)}')

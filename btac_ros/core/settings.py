@@ -88,6 +88,11 @@ def is_finite_number(x):
     return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
 
 
+def is_int(x):
+    """Return True for an int that is not a bool."""
+    return isinstance(x, int) and not isinstance(x, bool)
+
+
 @dataclass(frozen=True)
 class PuddleSettings:
     """Learner values of the puddle-world experiment (sec. 4, "Throughout the experiments")."""

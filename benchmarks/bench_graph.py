@@ -79,7 +79,7 @@ def pingpong_ms(rounds, joints):
 
 def graph_run(robot, steps, seed, out):
     """Run ``btac graph``; return (wall s, summary dict, simulator CPU ms per step or None)."""
-    code, wall = graph.run_graph(robot, steps, seed, out, progress=False)
+    code, wall = graph.run_graph(graph.GraphRun(robot, steps, seed, out, progress=False))
     if code != 0:
         raise SystemExit(f'learner exited with {code}; see {out / "learner.log"}')
     info = json.loads((out / 'summary.json').read_text())

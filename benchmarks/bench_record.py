@@ -36,7 +36,7 @@ def cpu_ms(out, steps, info):
 
 
 def one(out, steps, seed, bag):
-    code, _ = graph.run_graph('a', steps, seed, out, progress=False, bag=bag)
+    code, _ = graph.run_graph(graph.GraphRun('a', steps, seed, out, progress=False, bag=bag))
     if code != 0:
         raise SystemExit(f'learner exited with {code}; see {out / "learner.log"}')
     info = json.loads((out / 'summary.json').read_text())

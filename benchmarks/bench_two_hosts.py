@@ -46,8 +46,9 @@ def main(argv=None):
                 cut.append(net.cut_later(3.0))
         if fault:
             net.impair(**fault)
-        code, wall = graph.run_graph('a', steps, args.seed, out, progress=False, net=net,
-                                     on_step=on_step if cut_at is not None else None)
+        code, wall = graph.run_graph(graph.GraphRun(
+                'a', steps, args.seed, out, progress=False, net=net,
+                on_step=on_step if cut_at is not None else None))
         if cut:
             cut[0].join()
         if fault:

@@ -20,7 +20,7 @@ from btac_ros.experiments import graph
 
 def one(out, steps, seed, viewed):
     view = ('--rrd', str(out / 'run.rrd')) if viewed else ()
-    code, _ = graph.run_graph('a', steps, seed, out, progress=False, view=view)
+    code, _ = graph.run_graph(graph.GraphRun('a', steps, seed, out, progress=False, view=view))
     if code != 0:
         raise SystemExit(f'learner exited with {code}; see {out / "learner.log"}')
     info = json.loads((out / 'summary.json').read_text())

@@ -283,10 +283,17 @@ def reports():
         stop(*checks.values(), *drivers.values())
 
 
+def assert_passes(rows, out):
+    """Every row passes; the simulator and the fake drivers are not managed nodes."""
+    lifecycle = rows.pop('driver lifecycle state')
+    assert lifecycle[0] == 'SKIP' and 'not a managed node' in lifecycle[1], out
+    assert len(rows) == 10 and all(result == 'PASS' for result, _ in rows.values()), out
+
+
 def test_simulator_in_real_time_passes_with_move(reports):
     status, rows, out = reports['realtime']
     assert status == 0, out
-    assert len(rows) == 10 and all(result == 'PASS' for result, _ in rows.values()), out
+    assert_passes(rows, out)
 
 
 def test_the_simulators_odometry_is_checked_as_the_progress_topic(reports):
@@ -294,6 +301,7 @@ def test_the_simulators_odometry_is_checked_as_the_progress_topic(reports):
     assert status == 0, out
     assert {'odom rate', 'odom publishers', 'odom stamped', 'odom moves'} <= set(rows), out
     assert not any(name.startswith(c.WHEEL_ENCODER.name) for name in rows), out
+    assert rows.pop('driver lifecycle state')[0] == 'SKIP', out
     assert all(result == 'PASS' for result, _ in rows.values()), out
     assert "frame 'odom'" in rows['odom stamped'][1]
 
@@ -309,7 +317,7 @@ def test_lockstep_simulator_fails_the_rates_and_says_why(reports):
 def test_conforming_fake_driver_passes_with_move(reports):
     status, rows, out = reports['none']
     assert status == 0, out
-    assert len(rows) == 10 and all(result == 'PASS' for result, _ in rows.values()), out
+    assert_passes(rows, out)
     assert 'reached in' in rows['commanded move'][1]
 
 
@@ -331,7 +339,7 @@ def test_broken_fake_driver_fails_on_its_line(reports, fault, row, words):
 def test_five_joint_fake_driver_passes_with_move(reports):
     status, rows, out = reports['five']
     assert status == 0, out
-    assert len(rows) == 10 and all(result == 'PASS' for result, _ in rows.values()), out
+    assert_passes(rows, out)
     assert rows['joint_states names'][1] == 'j1, j2, j3, j4, j5 in all ' \
         f'{rows["joint_states names"][1].split()[-2]} messages', out
     assert 'j5 +0.000 -> +0.100' not in rows['commanded move'][1], out   # shortened row

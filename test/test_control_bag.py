@@ -9,6 +9,7 @@ import pytest
 import yaml
 
 from btac_ros.control import bag
+from btac_ros.control.recorder_config import RecorderConfig
 from btac_ros.core.settings import ConfigError
 
 FLOAT64 = 'std_msgs/msg/Float64'
@@ -182,9 +183,9 @@ def test_recording_never_blocks_a_full_queue_drops_and_counts():
 def test_bad_recorder_config_names_the_field(tmp_path, field, value):
     values_ = {'out': str(tmp_path / 'new'), field: value}
     with pytest.raises(ConfigError, match=f"'{field}'"):
-        bag.RecorderConfig(**values_)
+        RecorderConfig(**values_)
 
 
 def test_recorder_config_refuses_an_existing_bag(tmp_path):
     with pytest.raises(ConfigError, match="'out'.*exists"):
-        bag.RecorderConfig(out=str(tmp_path))
+        RecorderConfig(out=str(tmp_path))

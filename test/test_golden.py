@@ -21,8 +21,9 @@ GRAPH_STEPS_SHA256 = {
 
 @pytest.mark.parametrize('robot, algorithm, seed', sorted(GRAPH_STEPS_SHA256))
 def test_two_joint_graph_steps_csv_is_unchanged(tmp_path, robot, algorithm, seed):
-    code, _ = graph.run_graph(robot, 300, seed, tmp_path, algorithm=algorithm, progress=False,
-                              domain_id=fresh_domain())
+    code, _ = graph.run_graph(graph.GraphRun(
+            robot, 300, seed, tmp_path, algorithm=algorithm, progress=False,
+            domain_id=fresh_domain()))
     assert code == 0, (tmp_path / 'learner.log').read_text()
     digest = hashlib.sha256((tmp_path / 'steps.csv').read_bytes()).hexdigest()
     assert digest == GRAPH_STEPS_SHA256[(robot, algorithm, seed)]

@@ -22,7 +22,8 @@ SEED = 0
 
 
 def run(out, steps=STEPS):
-    code, _ = graph.run_graph('a', steps, SEED, out, progress=False, domain_id=fresh_domain())
+    code, _ = graph.run_graph(graph.GraphRun(
+            'a', steps, SEED, out, progress=False, domain_id=fresh_domain()))
     assert code == 0, (out / 'learner.log').read_text()
     return graph.read_steps(out / 'steps.csv'), json.loads((out / 'summary.json').read_text())
 
@@ -49,8 +50,8 @@ def test_end_to_end_learns_within_limits_and_is_deterministic(tmp_path):
 
 def test_realtime_mode_steps_on_the_control_period(tmp_path):
     start = time.monotonic()
-    code, _ = graph.run_graph('b', 8, 1, tmp_path, realtime=True, progress=False,
-                              domain_id=fresh_domain())
+    code, _ = graph.run_graph(graph.GraphRun('b', 8, 1, tmp_path, realtime=True, progress=False,
+                              domain_id=fresh_domain()))
     assert code == 0, (tmp_path / 'learner.log').read_text()
     info = json.loads((tmp_path / 'summary.json').read_text())
     assert info['steps'] == 8
@@ -69,8 +70,9 @@ def test_realtime_mode_steps_on_the_control_period(tmp_path):
 def test_the_learner_drives_an_8_servo_robot_through_servo_driver_on_the_simulated_bus(
         tmp_path):
     # The learner's state from the angles the servos measure.
-    code, _ = graph.run_graph('c', 15, 0, tmp_path, progress=False, domain_id=fresh_domain(),
-                              bus='dynamixel', extra=('-p', 'state:=measured'))
+    code, _ = graph.run_graph(graph.GraphRun(
+            'c', 15, 0, tmp_path, progress=False, domain_id=fresh_domain(),
+            bus='dynamixel', extra=('-p', 'state:=measured')))
     assert code == 0, (tmp_path / 'learner.log').read_text()
     info = json.loads((tmp_path / 'summary.json').read_text())
     assert info['steps'] == 15 and info['parameters_finite']
@@ -184,8 +186,9 @@ def test_simulator_stop_makes_the_learner_stale_then_it_recovers(tmp_path):
 
 
 def test_the_learner_learns_from_the_simulators_odometry(tmp_path):
-    code, _ = graph.run_graph('a', 300, 2, tmp_path, progress=False, domain_id=fresh_domain(),
-                              source='odometry')
+    code, _ = graph.run_graph(graph.GraphRun(
+            'a', 300, 2, tmp_path, progress=False, domain_id=fresh_domain(),
+            source='odometry'))
     assert code == 0, (tmp_path / 'learner.log').read_text()
     step, reward, distance = graph.read_steps(tmp_path / 'steps.csv')
     info = json.loads((tmp_path / 'summary.json').read_text())

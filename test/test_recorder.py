@@ -35,8 +35,9 @@ def isolated():
 def run500(tmp_path_factory):
     out = tmp_path_factory.mktemp('graph_bag')
     with isolated() as net:
-        code, _ = graph.run_graph('a', STEPS, 5, out, progress=False, domain_id=fresh_domain(),
-                                  bag=True, net=net)
+        code, _ = graph.run_graph(graph.GraphRun(
+                'a', STEPS, 5, out, progress=False, domain_id=fresh_domain(),
+                bag=True, net=net))
     assert code == 0, (out / 'learner.log').read_text()
     return out
 

@@ -4,6 +4,7 @@ Measured joint states and torque off at exit against an in-process bus; check-dr
 the simulator's bus; scan and calibration by hand (scripted).
 """
 import pathlib
+import re
 import signal
 import subprocess
 import sys
@@ -114,6 +115,7 @@ def test_check_driver_passes_against_servo_driver_on_the_simulated_bus(tmp_path,
         assert check.returncode == 0, check.stdout + check.stderr + kids.log('driver')
         assert check.stdout.strip().endswith('driver conforms to the btac_ros contract')
         assert 'reached in' in check.stdout
+        assert re.search(r'driver lifecycle state\s+PASS\s+/servo_driver: active', check.stdout)
     finally:
         kids.close()
 

@@ -22,8 +22,9 @@ def no_namespaces_left():
 
 
 def run(out, net=None, steps=STEPS, on_step=None):
-    code, _ = graph.run_graph('a', steps, SEED, out, progress=False, domain_id=fresh_domain(),
-                              net=net, on_step=on_step)
+    code, _ = graph.run_graph(graph.GraphRun(
+            'a', steps, SEED, out, progress=False, domain_id=fresh_domain(),
+            net=net, on_step=on_step))
     assert code == 0, (out / 'learner.log').read_text()
     return (out / 'steps.csv').read_bytes(), json.loads((out / 'summary.json').read_text())
 
@@ -52,8 +53,8 @@ def test_loss_and_delay_give_the_same_steps(tmp_path, one_host, fault):
         net.impair(**fault)
         # A lost command may wait for the middleware's repair past stale_timeout (STALE);
         # in lockstep the transition waits too, so nothing learned changes.
-        code, _ = graph.run_graph('a', FAULT_STEPS, SEED, tmp_path, progress=False,
-                                  domain_id=fresh_domain(), net=net)
+        code, _ = graph.run_graph(graph.GraphRun('a', FAULT_STEPS, SEED, tmp_path, progress=False,
+                                  domain_id=fresh_domain(), net=net))
         assert code == 0, (tmp_path / 'learner.log').read_text()
     steps = (tmp_path / 'steps.csv').read_bytes()
     assert steps.count(b'\n') == FAULT_STEPS + 1

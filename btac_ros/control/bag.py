@@ -16,7 +16,6 @@ are lost) but has no summary and there is no ``metadata.yaml``; :func:`recover` 
 complete chunk and writes the bag, as closing does.
 """
 import collections
-from dataclasses import dataclass
 import json
 import os
 import pathlib
@@ -26,63 +25,17 @@ import threading
 import time
 
 from btac_ros.control import contract
-from btac_ros.core.settings import check, is_finite_number, setting
 
-# Topics recorded by default: the robot contract (relative names, resolved in the root
-# namespace), the simulator's /clock, /diagnostics and the learner's per-step values.
-# Per topic: type and whether the recorder subscribes reliably. Sensor topics are
-# subscribed best effort, so a driver publishing with sensor-data QoS is recorded too, and
-# so is /clock (a stream like them): no acknowledgements for the robot's side to serve.
-DEFAULT_TOPICS = {t.absolute(): (t.type, reliable) for t, reliable in (
-    (contract.JOINT_STATES, False), (contract.WHEEL_ENCODER, False),
-    (contract.COMMANDS, True), (contract.CLOCK, False), (contract.DIAGNOSTICS, True),
-    (contract.REWARD, True), (contract.DISTANCE, True))}
+# Topics recorded by default (contract.BAG_TOPICS): the robot contract (relative names,
+# resolved in the root namespace), the simulator's /clock, /diagnostics and the learner's
+# per-step values; per topic its type and whether the recorder subscribes reliably, from the
+# contract's reader QoS. Sensor topics and /clock are subscribed best effort, so a driver
+# publishing with sensor-data QoS is recorded too, and no acknowledgements burden the robot.
+DEFAULT_TOPICS = {t.absolute(): (t.type, t.qos.reliable) for t in contract.BAG_TOPICS}
+# With ``images``: the camera too (about 230 KB a 320x240 frame).
+IMAGE_TOPICS = {t.absolute(): (t.type, t.qos.reliable) for t in (contract.CAMERA_IMAGE,)}
 CHUNK_BYTES = 256 * 1024
 FLUSH_INTERVAL = 0.5  # s
-
-
-@dataclass(frozen=True)
-class RecorderConfig:
-    """Recorder node settings."""
-
-    out: str = setting('', 'bag folder to create (must not exist yet)')
-    topics: tuple = setting((), 'topics to record (absolute or relative names); empty: the '
-                                'contract topics, /clock, /diagnostics, /learner/reward and '
-                                '/learner/distance')
-    queue_size: int = setting(10000, 'messages waiting for the writer thread at most; more '
-                                     'are dropped and counted')
-    chunk_bytes: int = setting(CHUNK_BYTES, 'MCAP chunk size in bytes: a full chunk is '
-                                            'written to disk')
-    flush_interval: float = setting(FLUSH_INTERVAL, 'a chunk whose first message is this '
-                                                    'many s old is written to disk (the most '
-                                                    'a kill -9 loses)')
-    discovery_period: float = setting(0.5, 'wall-clock s between looks at the ROS graph for '
-                                           'the types of topics not recorded by default')
-    status_path: str = setting('', "JSON file the recorder keeps up to date: topics subscribed, "
-                                   "matched to a publisher and received ('' = none)")
-    nice: int = setting(10, 'niceness added to the recorder process (0-19): where the CPU is '
-                            'short it yields to the learner and the driver, and catches up '
-                            'from its queue')
-
-    def __post_init__(self):
-        check(isinstance(self.out, str) and self.out, 'out', 'must name the bag folder')
-        check(not os.path.exists(self.out), 'out', f'{self.out!r} exists already')
-        check(isinstance(self.status_path, str), 'status_path', 'must be a string')
-        topics = tuple(self.topics or ())
-        check(all(isinstance(t, str) and t.strip('/') for t in topics), 'topics',
-              f'must be topic names, got {list(topics)!r}')
-        object.__setattr__(self, 'topics', topics)
-        for name, low, high in (('queue_size', 1, None), ('chunk_bytes', 1024, None),
-                                ('nice', 0, 19)):
-            value = getattr(self, name)
-            check(isinstance(value, int) and not isinstance(value, bool) and value >= low
-                  and (high is None or value <= high), name,
-                  f'must be an integer >= {low}' + (f' and <= {high}' if high else '')
-                  + f', got {value!r}')
-        for name in ('flush_interval', 'discovery_period'):
-            value = getattr(self, name)
-            check(is_finite_number(value) and value > 0, name,
-                  f'must be a finite number > 0, got {value!r}')
 
 
 class RecorderStatus:
@@ -319,17 +272,19 @@ class Recording:
 
 # -- from the journal to the bag ---------------------------------------------------------
 
-def read_journal(path):
-    """Return (channels, messages) of every complete record of a journal, cut or whole.
+def journal_records(path):
+    """Yield the complete records of a journal, cut or whole, one at a time.
 
-    channels: {id: (topic, msgtype, msgdef, rihs01, [rosbags Qos])}; messages: [(channel
-    id, log time ns, data)] in file order. Read with the ``mcap`` package's stream reader;
-    a record or chunk cut short by a kill, and everything after it, are left out.
+    ``('channel', id, (topic, msgtype, msgdef, rihs01, [rosbags Qos]))`` before the messages
+    of that channel (again in a closed journal's summary), then ``('message', channel id,
+    log time ns, data)`` in file order. Read with the ``mcap`` package's stream reader, so
+    memory stays one record; a record or chunk cut short by a kill, and everything after it,
+    are left out.
     """
     from mcap.exceptions import EndOfFile, InvalidMagic
     from mcap.records import Channel, Message, Schema
     from mcap.stream_reader import StreamReader
-    schemas, channels, messages = {}, {}, []
+    schemas = {}
     with open(path, 'rb') as f:
         try:
             for record in StreamReader(f).records:
@@ -339,35 +294,41 @@ def read_journal(path):
                     name, text = schemas[record.schema_id]
                     offered = [qos_profile(*v) for v in
                                json.loads(record.metadata.get('offered_qos_profiles', '[]'))]
-                    channels[record.id] = (record.topic, name, text,
-                                           record.metadata.get('rihs01') or None, offered)
+                    yield 'channel', record.id, (record.topic, name, text,
+                                                 record.metadata.get('rihs01') or None, offered)
                 elif isinstance(record, Message):
-                    messages.append((record.channel_id, record.log_time, record.data))
+                    yield 'message', record.channel_id, record.log_time, record.data
         except (EndOfFile, struct.error):
-            pass  # a record cut short by the kill: the reader stops there
+            return  # a record cut short by the kill: the reader stops there
         except InvalidMagic as exc:
             raise ValueError(f'{path}: not an MCAP file') from exc
-    return channels, messages
 
 
 def finalize(bag):
     """Write the bag ``bag`` from its journal through rosbags' writer; return the counts.
 
     The messages go in as they are (CDR bytes, receive times, the offered QoS), so the
-    result opens in ``ros2 bag``, Foxglove and rosbags' reader.
+    result opens in ``ros2 bag``, Foxglove and rosbags' reader. Streamed record by record:
+    the memory it takes does not grow with the recording.
     """
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.typesys import get_types_from_msg, get_typestore, Stores
     bag = pathlib.Path(bag)
     journal = bag / f'{bag.name}.mcap'
-    channels, messages = read_journal(journal)
     tmp = bag / '.bag'
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir()
-    counts = {}
+    counts, topics = {}, {}
     with Writer(tmp / bag.name, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
         connections = {}
-        for cid, (topic, msgtype, text, rihs01, offered) in sorted(channels.items()):
+        for kind, cid, *rest in journal_records(journal):
+            if kind == 'message':
+                writer.write(connections[cid], *rest)
+                counts[topics[cid]] += 1
+                continue
+            if cid in connections:
+                continue  # the summary section repeats the channels
+            topic, msgtype, text, rihs01, offered = rest[0]
             if rihs01 is None:
                 store = get_typestore(Stores.EMPTY)
                 store.register(get_types_from_msg(text, msgtype))
@@ -375,10 +336,8 @@ def finalize(bag):
             connections[cid] = writer.add_connection(topic, msgtype, msgdef=text,
                                                      rihs01=rihs01,
                                                      offered_qos_profiles=offered)
+            topics[cid] = topic
             counts[topic] = 0
-        for cid, log_time, data in messages:
-            writer.write(connections[cid], log_time, data)
-            counts[channels[cid][0]] += 1
     os.replace(tmp / bag.name / f'{bag.name}.mcap', journal)
     os.replace(tmp / bag.name / 'metadata.yaml', bag / 'metadata.yaml')
     shutil.rmtree(tmp)

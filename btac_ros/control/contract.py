@@ -77,6 +77,10 @@ TRACKER_NODE = 'marker_tracker'
 JOY = Topic('joy', 'sensor_msgs/msg/Joy', RELIABLE)
 JOY_FRAME = 'joy'  # joy_node's header.frame_id
 
+# What a bag records by default (control.bag): the robot's side, /clock, /diagnostics and
+# the learner's per-step values.
+BAG_TOPICS = (JOINT_STATES, WHEEL_ENCODER, COMMANDS, CLOCK, DIAGNOSTICS, REWARD, DISTANCE)
+
 # The robot's side: what a driver (or the simulator) publishes and subscribes.
 SENSOR_TOPICS = (JOINT_STATES, WHEEL_ENCODER)
 LEARNER_TOPICS = (COMMANDS, REWARD, DISTANCE)

@@ -14,6 +14,7 @@ Earlier results in the folder are replaced: each run starts from scratch.
 :mod:`btac_ros.experiments.record`; ``--hosts 2`` runs the simulator and the learner on two
 hosts (network namespaces), see :mod:`btac_ros.experiments.hosts`.
 """
+from dataclasses import dataclass
 import json
 import os
 import pathlib
@@ -77,6 +78,9 @@ def add_arguments(parser):
                              '(progress_axis body) (wheel)')
     parser.add_argument('--bag', action='store_true',
                         help='record the run as a rosbag2 bag (MCAP) into <out>/bag')
+    parser.add_argument('--bag-images', action='store_true',
+                        help='--bag with the camera images too (camera/image_raw, about 230 '
+                             'KB a frame; with --progress camera)')
     from btac_ros.drivers.vendors import NAMES
     parser.add_argument('--bus', choices=NAMES, default=None,
                         help='the simulator exposes the robot as a serial servo bus on a pty '
@@ -261,42 +265,74 @@ def plot_curve(path, step, distance_cm, title):
     plt.close(fig)
 
 
-def run_graph(robot, steps, seed, out, realtime=False, algorithm='btac', timeout=None,
-              progress=True, domain_id=None, extra=(), params_file=None, net=None, bag=False,
-              on_step=None, source='wheel', variant=0, checkpoint=None, bus=None, joy=None,
-              view=()):
-    """Run one graph; return (learner exit code, wall s). Children are always stopped.
+@dataclass(frozen=True)
+class GraphRun:
+    """One run of the graph: what ``btac graph``, the benchmarks and the tests describe.
 
-    ``net``: a :class:`btac_ros.experiments.hosts.TwoHosts` (entered): the simulator runs
-    on its robot host, the learner on its learner host. ``bag``: record the run into
-    ``<out>/bag`` (the recorder runs beside the learner). ``on_step(n)`` is called with
-    the steps done so far while the run goes on (e.g. to cut the link at a step).
-    ``source``: the learner's progress (``PROGRESS``); 'camera' adds the marker tracker.
-    ``variant``: the simulated robot's variant; ``checkpoint``: a file the learner starts
-    from (copied to ``<out>/checkpoint.npz``). ``bus``: 'feetech' or 'dynamixel': the
-    simulator serves its robot as a servo bus and ``servo_driver`` drives it (realtime).
+    ``robot``: a name or a robot file; ``out``: the run folder; ``timeout``: s for the
+    learner's run (None: from the steps). ``extra``: more learner ``--ros-args``;
+    ``params_file``: the learner's parameters file. ``net``: a
+    :class:`btac_ros.experiments.hosts.TwoHosts` (entered): the simulator runs on its robot
+    host, the learner on its learner host. ``bag``: record the run into ``<out>/bag`` (the
+    recorder runs beside the learner); ``bag_images``: the camera's images too.
+    ``on_step(n)`` is called with the steps done so far while the run goes on (e.g. to cut
+    the link at a step). ``source``: the learner's progress (``PROGRESS``); 'camera' adds
+    the marker tracker. ``variant``: the simulated robot's variant; ``checkpoint``: a file
+    the learner starts from (copied to ``<out>/checkpoint.npz``). ``bus``: a vendor's name:
+    the simulator serves its robot as a servo bus and ``servo_driver`` drives it (realtime).
     ``joy``: 'gamepad' or 'keyboard': the gamepad node beside the learner (the keyboard's
     keys are this process's standard input). ``view``: the viewer node's options
     (``--web-port N``, ``--rrd FILE``): it starts first.
     """
+
+    robot: str = 'a'
+    steps: int = 3000
+    seed: int = 0
+    out: object = 'runs/graph'
+    realtime: bool = False
+    algorithm: str = 'btac'
+    timeout: float = None
+    progress: bool = True
+    domain_id: int = None
+    extra: tuple = ()
+    params_file: str = None
+    net: object = None
+    bag: bool = False
+    bag_images: bool = False
+    on_step: object = None
+    source: str = 'wheel'
+    variant: int = 0
+    checkpoint: str = None
+    bus: str = None
+    joy: str = None
+    view: tuple = ()
+
+
+def run_graph(run):
+    """Run one :class:`GraphRun`; return (learner exit code, wall s). Children always stop."""
     from btac_ros.robots.models import label, spec
-    realtime = realtime or bool(bus)
-    out = pathlib.Path(out)
+    robot, steps, seed, algorithm, timeout = run.robot, run.steps, run.seed, run.algorithm, \
+        run.timeout
+    net, bag, on_step, source, bus, joy, view = run.net, run.bag, run.on_step, run.source, \
+        run.bus, run.joy, run.view
+    realtime = run.realtime or bool(bus)
+    out = pathlib.Path(run.out)
     out.mkdir(parents=True, exist_ok=True)
     for name in RUN_FILES:
         (out / name).unlink(missing_ok=True)
-    if checkpoint is not None:
-        shutil.copyfile(checkpoint, out / 'checkpoint.npz')
-    env = ros_env(out, domain_id)
+    if run.checkpoint is not None:
+        shutil.copyfile(run.checkpoint, out / 'checkpoint.npz')
+    env = ros_env(out, run.domain_id)
     launch = (lambda argv, host: argv) if net is None else net.argv
     if net is not None:
         env = net.env(env)
-    sim_argv, learner_argv = node_commands(robot, steps, seed, out, realtime, algorithm, extra,
-                                           params_file, source, variant, bus)
+    sim_argv, learner_argv = node_commands(robot, steps, seed, out, realtime, algorithm,
+                                           run.extra, run.params_file, source, run.variant,
+                                           bus)
     if timeout is None:
         timeout = 60.0 + steps * (0.6 if realtime else 0.05)
     bar = None
-    if progress:
+    if run.progress:
         from tqdm import tqdm
         bar = tqdm(total=steps, unit='step', file=sys.stderr, desc=f'robot {label(robot)}')
     t0 = time.monotonic()
@@ -323,7 +359,8 @@ def run_graph(robot, steps, seed, out, realtime=False, algorithm='btac', timeout
         if bag:
             recorder, status = record.start_recorder(
                 out / 'bag', env, out / 'recorder.log', launch,
-                topics=(*DEFAULT_TOPICS, LEARNER_STEP.absolute()) if view else ())
+                topics=(*DEFAULT_TOPICS, LEARNER_STEP.absolute()) if view else (),
+                images=run.bag_images)
         if recorder is None:
             sim = start(launch(sim_argv, 'robot'), env, out / 'simulator.log')
             if bus:
@@ -485,13 +522,13 @@ def run(args):
         print(f'btac graph: {KEY_HELP}', file=sys.stderr)
     try:
         with hosts.network(args.hosts) as net:
-            code, wall = run_graph(args.robot, args.steps, args.seed, args.out, args.realtime,
-                                   args.algorithm, args.timeout, not args.no_progress,
-                                   domain_id=domain,
-                                   params_file=args.params_file, net=net, bag=args.bag,
-                                   source=args.progress, variant=args.variant_seed,
-                                   checkpoint=args.checkpoint, bus=args.bus, joy=args.joy,
-                                   view=view_options(args))
+            code, wall = run_graph(GraphRun(
+                args.robot, args.steps, args.seed, args.out, args.realtime, args.algorithm,
+                args.timeout, not args.no_progress, domain_id=domain,
+                params_file=args.params_file, net=net, bag=args.bag or args.bag_images,
+                bag_images=args.bag_images, source=args.progress,
+                variant=args.variant_seed, checkpoint=args.checkpoint, bus=args.bus,
+                joy=args.joy, view=view_options(args)))
     except (RuntimeError, TimeoutError, OSError) as exc:
         return fail('graph', str(exc))
     out = pathlib.Path(args.out)

@@ -34,12 +34,16 @@ def add_arguments(parser):
                         help='stop after this many s (default: until Ctrl-C or SIGTERM)')
     parser.add_argument('--recover', metavar='BAG',
                         help='restore the bag of a killed recorder, then exit')
+    parser.add_argument('--images', action='store_true',
+                        help='also record camera/image_raw (about 230 KB a frame)')
 
 
-def recorder_argv(out, topics=(), status=None):
+def recorder_argv(out, topics=(), status=None, images=False):
     """Return the argv of the recorder node writing the bag ``out`` (and ``status``)."""
     argv = [sys.executable, '-m', 'btac_ros.ros.recorder_node', '--ros-args',
             '-p', f'out:={out}']
+    if images:
+        argv += ['-p', 'images:=true']
     if status is not None:
         argv += ['-p', f'status_path:={status}']
     if topics:
@@ -76,7 +80,7 @@ def wait_ready(proc, status_path, timeout=30.0, topics=(), others=None, received
         time.sleep(0.05)
 
 
-def start_recorder(bag, env, log_path, launch=lambda argv, host: argv, topics=()):
+def start_recorder(bag, env, log_path, launch=lambda argv, host: argv, topics=(), images=False):
     """Start the recorder of ``bag`` (removed first if it exists) on the learner's host.
 
     Its status file is ``recorder.json`` beside ``log_path``. Returns (process, status
@@ -86,7 +90,7 @@ def start_recorder(bag, env, log_path, launch=lambda argv, host: argv, topics=()
     shutil.rmtree(bag, ignore_errors=True)
     status = pathlib.Path(log_path).with_name('recorder.json')
     status.unlink(missing_ok=True)
-    proc = start(launch(recorder_argv(bag, topics, status), 'learner'), env, log_path)
+    proc = start(launch(recorder_argv(bag, topics, status, images), 'learner'), env, log_path)
     try:
         wait_ready(proc, status)
     except BaseException:
@@ -130,7 +134,7 @@ def run(args):
         return fail('record', '--out DIR is required (or --recover BAG)')
     if pathlib.Path(args.out).exists():
         return fail('record', f'--out {args.out} exists already')
-    proc = start(recorder_argv(args.out, args.topics), dict(os.environ))
+    proc = start(recorder_argv(args.out, args.topics, images=args.images), dict(os.environ))
 
     def on_term(signum, frame):
         raise KeyboardInterrupt

@@ -15,8 +15,9 @@ import sys
 import time
 
 from btac_ros.control import contract as c
-from btac_ros.control.bag import adapted_qos, BagWriter, DEFAULT_TOPICS, known_type, \
-    qos_profile, RecorderConfig, RecorderStatus, Recording
+from btac_ros.control.bag import adapted_qos, BagWriter, DEFAULT_TOPICS, IMAGE_TOPICS, \
+    known_type, qos_profile, RecorderStatus, Recording
+from btac_ros.control.recorder_config import RecorderConfig
 from btac_ros.core.settings import param_table
 
 NAME = c.RECORDER_NODE
@@ -65,12 +66,14 @@ class RecorderNode:
         self.unmatched = {}  # topic -> subscription without a publisher so far
         self._dropped_logged = 0
         self.status = RecorderStatus(cfg.status_path)
-        names = cfg.topics or tuple(DEFAULT_TOPICS)
+        known = {**DEFAULT_TOPICS, **IMAGE_TOPICS}
+        names = (cfg.topics or tuple(DEFAULT_TOPICS)) + (tuple(IMAGE_TOPICS) if cfg.images
+                                                         else ())
         self.pending = []
         for name in names:
             topic = node.resolve_topic_name(name)
-            if topic in DEFAULT_TOPICS and topic not in self.types:
-                msgtype, reliable = DEFAULT_TOPICS[topic]
+            if topic in known and topic not in self.types:
+                msgtype, reliable = known[topic]
                 self._subscribe(topic, msgtype, reliable, False)
             elif topic not in self.pending:
                 self.pending.append(topic)

@@ -4,9 +4,12 @@ Runs ``btac graph`` ``--pairs`` times without and with the recorder, the order s
 every other pair (plain, bag, bag, plain, ...: both see the same machine load and the same
 drift), and prints the median steps/s of each (the learner's steps per second between its
 first and last step), their ratio, and the bag's size per step. Target: recording costs
-at most 10 % of the throughput.
+at most 10 % of the throughput. ``--memory``: the recorder's peak memory (its own
+``ru_maxrss``, logged at close) on a 1000-step and a 20000-step run, and their ratio
+(target: at most 1.2).
 
     .venv/bin/python benchmarks/bench_record.py --steps 3000 --pairs 8
+    .venv/bin/python benchmarks/bench_record.py --memory
 """
 import argparse
 import json
@@ -43,6 +46,21 @@ def one(out, steps, seed, bag):
     return info, cpu_ms(out, steps, info)
 
 
+def memory(root, seed):
+    """Print the recorder's peak memory (MB) on a 1000-step and a 20000-step run."""
+    peaks = {}
+    for steps in (1000, 20000):
+        out = root / f'memory{steps}'
+        info, _ = one(out, steps, seed, True)
+        found = re.search(r'(\d+) messages .* peak memory ([\d.]+) MB',
+                          (out / 'recorder.log').read_text())
+        peaks[steps] = float(found.group(2))
+        print(f'{steps} steps: {found.group(1)} messages, {mcap_bytes(out / "bag")} bytes, '
+              f'recorder peak memory {peaks[steps]:.1f} MB', flush=True)
+    print(f'peak memory 20000 / 1000 steps: {peaks[20000] / peaks[1000]:.2f} (target <= 1.2)')
+    return 0
+
+
 def fmt(x):
     return 'n/a' if x is None else f'{x:.3f}'
 
@@ -52,8 +70,12 @@ def main(argv=None):
     parser.add_argument('--steps', type=int, default=3000)
     parser.add_argument('--pairs', type=int, default=8)
     parser.add_argument('--seed', type=int, default=0)
+    parser.add_argument('--memory', action='store_true',
+                        help="the recorder's peak memory on 1000 and 20000 steps instead")
     args = parser.parse_args(argv)
     root = pathlib.Path(tempfile.mkdtemp(prefix='bench_record_'))
+    if args.memory:
+        return memory(root, args.seed)
     load_before = os.getloadavg()
     plain, recorded, sizes, cpu_plain, cpu_bag = [], [], [], [], []
     for i in range(args.pairs):

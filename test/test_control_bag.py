@@ -189,3 +189,22 @@ def test_bad_recorder_config_names_the_field(tmp_path, field, value):
 def test_recorder_config_refuses_an_existing_bag(tmp_path):
     with pytest.raises(ConfigError, match="'out'.*exists"):
         RecorderConfig(out=str(tmp_path))
+
+
+def test_closing_a_bag_takes_memory_that_does_not_grow_with_the_recording(tmp_path):
+    import tracemalloc
+    data = b'\0' * 2048   # a joint state's size and more; finalize copies the bytes as they are
+    peaks = {}
+    for n in (1500, 6000):
+        writer = write_bag(tmp_path / f'b{n}', 0, chunk_bytes=64 * 1024)
+        for i in range(n):
+            writer.write('/values', i, data)
+        writer.journal.finish()
+        writer.stream.close()
+        tracemalloc.start()
+        counts = bag.finalize(tmp_path / f'b{n}')
+        peaks[n] = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+        assert counts == {'/values': n}
+    # Four times the messages: the peak stays (a list of every message grows with them).
+    assert peaks[6000] < 1.2 * peaks[1500], peaks

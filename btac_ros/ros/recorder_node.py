@@ -157,10 +157,13 @@ class RecorderNode:
 
     def close(self):
         """Write what is queued, close the bag (summary, metadata.yaml), log the counts."""
+        import resource
         counts = self.recording.close()
+        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # kB on Linux
         self.log.info(f'bag closed: {sum(counts.values())} messages on {len(counts)} topics '
                       f'in {self.cfg.out}; {self.recording.dropped} dropped; CPU '
-                      f'{time.process_time() - self._cpu0:.3f} s since start-up')
+                      f'{time.process_time() - self._cpu0:.3f} s since start-up; peak '
+                      f'memory {peak:.1f} MB')
 
 
 SUMMARY = 'Topic recorder writing a rosbag2 bag, MCAP storage (btac_ros).'

@@ -197,3 +197,17 @@ def test_record_cli_bad_options(tmp_path, capsys):
         btac(['record', '--out', str(tmp_path / 'b'), '--duration', '0'])
     assert exc.value.code == 2
     assert 'must be a finite number > 0' in capsys.readouterr().err
+
+
+def test_bag_images_records_the_camera_frames_of_a_camera_run(tmp_path):
+    with isolated() as net:
+        code, _ = graph.run_graph(graph.GraphRun(
+            'a', 15, 2, tmp_path, progress=False, domain_id=fresh_domain(), bag=True,
+            bag_images=True, source='camera', net=net))
+    assert code == 0, (tmp_path / 'learner.log').read_text()
+    image = c.CAMERA_IMAGE.absolute()
+    msgtype, frames = bag.read_topics(tmp_path / 'bag', [image])[image]
+    assert msgtype == c.CAMERA_IMAGE.type and len(frames) >= 10
+    first = frames[0][1]
+    assert (first.width, first.height, first.encoding) == (320, 240, 'rgb8')
+    assert len(first.data) == 320 * 240 * 3

@@ -201,7 +201,7 @@ def test_simulator_estop_relax_pause_and_intervention(sim_graph):
     step_until(person, lambda: loop.counters['human_steps'] >= 20, 'human steps')
     person.send()
     step_until(person, lambda: loop.person is None, 'the intervention over')
-    summary = person.learner.summary()
+    summary = person.learner.loop.summary()
     assert summary['counters']['human_steps'] >= 20 and summary['counters']['estops'] == 1
 
 

@@ -149,3 +149,28 @@ class SampleHold:
             if tag is None or tag <= stamp:
                 return stamp, joint[1], count, t_ns - stamp
         return None
+
+
+class Pacer:
+    """Physics at the wall clock's rate: how many physics steps are due now.
+
+    After a stall it catches up at most one second of physics (``rate`` steps) at once.
+    """
+
+    def __init__(self, rate, clock=None):
+        import time
+        self.rate, self.clock = float(rate), clock or time.monotonic
+        self.restart()
+
+    def restart(self):
+        """Count from now (a reset): no step is due."""
+        self._t0, self._done = self.clock(), 0
+
+    def due(self):
+        """Return the physics steps to run now (0 when none is due)."""
+        due = int((self.clock() - self._t0) * self.rate)
+        n = due - self._done
+        if n <= 0:
+            return 0
+        self._done = due
+        return min(n, int(self.rate))

@@ -587,6 +587,24 @@ class LearnerLoop:
             waits.append(f'the deadman button held on {self.cfg.joy_topic} (joy_deadman)')
         return waits
 
+    def start_line(self, sim_time):
+        """Return the line a run starts with: learner, mode, joints, step, checkpoint."""
+        cfg = self.cfg
+        return (f'{cfg.algorithm} learner, {cfg.mode}{" (sim time)" if sim_time else ""}, '
+                f'{len(cfg.joints)} joints {list(cfg.joints)}, step {self.ctl.step_count}, '
+                f'checkpoint {cfg.checkpoint_path or "off"}')
+
+    def set_learning(self, on):
+        """Pause (False: the policy only acts) or resume learning; return what it does."""
+        self.ctl.learning = bool(on)
+        return 'learning' if on else 'paused: acting only'
+
+    def step_values(self, reward, distance):
+        """Return the labelled values of the last step (the viewer's learner/step)."""
+        ctl = self.ctl
+        return {'step': ctl.step_count, 'reward': reward, 'distance_cm': 100 * distance,
+                **ctl.step_report()}
+
     def exit_line(self):
         """Return the one line a run ends with: steps, distance, checkpoint, counters."""
         path = self.cfg.checkpoint_path

@@ -85,3 +85,33 @@ class RunStats:
                 'latency_ms': lat, 'interval_ms': self.interval_ms(),
                 'observation_age_ms': percentiles_ms(self.age),
                 'command_min': self.cmd_min.tolist(), 'command_max': self.cmd_max.tolist()}
+
+
+class StepCpu:
+    """The process CPU time spent over a run's steps after the first, read every few steps.
+
+    Reading the CPU clock is a system call: :meth:`step` reads it once every ``every``
+    steps (and at the first), so :meth:`line` covers the steps up to the last reading.
+    """
+
+    def __init__(self, every=64, cpu=time.process_time):
+        self.every, self.cpu = int(every), cpu
+        self.steps = 0
+        self._first = self._last = None
+        self._counted = 0
+
+    def step(self):
+        """Count one step."""
+        self.steps += 1
+        if self.steps % self.every == 1:
+            now = self.cpu()
+            if self.steps == 1:
+                self._first = now
+            self._last, self._counted = now, self.steps - 1
+
+    def line(self, what='commands'):
+        """Return the closing line, or None before ``every`` steps."""
+        if self.steps <= self.every:
+            return None
+        return (f'stepped {self.steps} {what}; CPU over {self._counted} steps after the '
+                f'first: {self._last - self._first:.3f} s')

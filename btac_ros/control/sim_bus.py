@@ -61,6 +61,13 @@ class SimBus:
         """Return the pty path of the servo bus."""
         return self.server.path
 
+    def describe(self):
+        """Return the start-up line: the bus, its servos and their calibration, the counter."""
+        low, high = self.calibration()
+        return (f'{self.protocol.name} bus on {self.bus_path} (ids {self.ids}, '
+                f'{self.model.name}; ticks_low {low}, ticks_high {high}), wheel counter on '
+                f'{self.encoder_path}')
+
     def calibration(self):
         """Return (ticks_low, ticks_high): the ticks at the robot's joint limits."""
         return sim_ticks(self.protocol.name, self.low), sim_ticks(self.protocol.name, self.high)

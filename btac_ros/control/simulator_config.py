@@ -51,6 +51,14 @@ class SimulatorConfig:
                                 'names the pty)')
     encoder_port: str = setting('', "bus: a symlink to make to the wheel counter's pty")
 
+    @property
+    def servo(self):
+        """Return the robot's servo settings with ``servo_speed`` applied (0: the robot's)."""
+        import dataclasses
+        servo = model(self.robot).servo
+        return dataclasses.replace(servo, max_speed=self.servo_speed) if self.servo_speed > 0 \
+            else servo
+
     def __post_init__(self):
         try:
             model(self.robot)

@@ -73,6 +73,13 @@ class BusServos(ServoGroup):
         self.relaxed = self.timed_out = False
         self.last_command = now
 
+    def describe(self):
+        """Return the start-up line: the servos, their models and the bus."""
+        cfg = self.cfg
+        return (f'{len(cfg.joints)} {cfg.hardware} servos {list(cfg.ids)} '
+                f'({", ".join(sorted(set(cfg.models)))}) on {cfg.port} at {cfg.baudrate} baud, '
+                f'torque on at their present positions; encoder {cfg.encoder}')
+
     # -- calibration ----------------------------------------------------------------------
     def to_ticks(self, j, angle):
         """Return the ticks of joint j's ``angle`` (rad), rounded."""

@@ -42,6 +42,15 @@ class Pca9685Servos(ServoGroup):
         self.relaxed = self.timed_out = False
         self.last_command = now
 
+    def describe(self):
+        """Return the start-up line: the channels, the board and its PWM frequency."""
+        from btac_ros.drivers.pca9685 import actual_frequency
+        cfg, pre_scale = self.cfg, self.board.pre_scale
+        return (f'{len(cfg.joints)} servos on channels {list(cfg.channels)} of the '
+                f'{cfg.hardware} board at 0x{cfg.i2c_address:02x}, PWM '
+                f'{actual_frequency(pre_scale):.2f} Hz (PRE_SCALE {pre_scale}); encoder '
+                f'{cfg.encoder}')
+
     def _write(self, angles):
         cfg = self.cfg
         for j, angle in enumerate(angles):

@@ -26,7 +26,7 @@ class GamepadNode:
     def __init__(self, node, cfg):
         from rclpy.clock import Clock, ClockType
         from sensor_msgs.msg import Joy
-        from btac_ros.ros.qos import RELIABLE_QOS
+        from btac_ros.ros.qos import topic_qos
 
         self.node, self.cfg, self.done = node, cfg, False
         self.log = node.get_logger()
@@ -47,7 +47,7 @@ class GamepadNode:
             source = f'{self.device.path} ({self.device.name})'
         self._msg = Joy()
         self._msg.header.frame_id = cfg.frame_id
-        self.pub = node.create_publisher(Joy, c.JOY.name, RELIABLE_QOS)
+        self.pub = node.create_publisher(Joy, c.JOY.name, topic_qos(c.JOY))
         node.create_timer(1.0 / cfg.autorepeat_rate, self._on_repeat,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._thread = threading.Thread(target=self._read, name='gamepad', daemon=True)

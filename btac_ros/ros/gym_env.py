@@ -122,7 +122,7 @@ class RosRobotEnv(gym.Env):
         from sensor_msgs.msg import JointState
         from std_msgs.msg import Float64MultiArray, Int32, MultiArrayDimension
         from std_srvs.srv import Trigger
-        from btac_ros.ros.qos import RELIABLE_QOS, SENSOR_QOS
+        from btac_ros.ros.qos import topic_qos
         self._context = rclpy.Context()
         rclpy.init(args=[], context=self._context)
         self.node = rclpy.create_node('gym_env', namespace='/' + self.namespace,
@@ -132,11 +132,13 @@ class RosRobotEnv(gym.Env):
         self._executor.add_node(self.node)
         self._pairer = ObservationPairer()
         self.sub_js = self.node.create_subscription(JointState, c.JOINT_STATES.name,
-                                                    self._on_joint_state, SENSOR_QOS)
+                                                    self._on_joint_state,
+                                                    topic_qos(c.JOINT_STATES))
         self.sub_enc = self.node.create_subscription(Int32, c.WHEEL_ENCODER.name,
-                                                     self._on_encoder, SENSOR_QOS)
+                                                     self._on_encoder,
+                                                     topic_qos(c.WHEEL_ENCODER))
         self.pub_cmd = self.node.create_publisher(Float64MultiArray, c.COMMANDS.name,
-                                                  RELIABLE_QOS)
+                                                  topic_qos(c.COMMANDS))
         self._cmd = Float64MultiArray()
         self._cmd.layout.dim = [MultiArrayDimension(label='', size=self.n_joints,
                                                     stride=self.n_joints)]

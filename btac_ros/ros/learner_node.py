@@ -1,17 +1,13 @@
 """Learner node: the binary-tree actor-critic learning through ROS 2 topics, N joints.
 
-Subscribes ``joint_states`` (sensor_msgs/JointState, joints matched by name) and the
-progress: ``wheel_encoder`` (std_msgs/Int32, cumulative pulses), or with ``progress_source``
-odometry (nav_msgs/Odometry, ``odom``) or a pose (geometry_msgs/PoseStamped, ``pose``), all
-with sensor-data QoS; publishes
-``forward_position_controller/commands`` (std_msgs/Float64MultiArray of N targets, reliable),
-per step ``~/reward`` (std_msgs/Float64, clipped pulses) and ``~/distance`` (std_msgs/Float64,
-metres since the start, from the encoder), and ``/diagnostics``. Services
-``~/save_checkpoint`` (std_srvs/Trigger) and ``~/set_learning`` (std_srvs/SetBool: false
-pauses learning, the policy still acts; true resumes). With ``joy_topic`` (default ``joy``)
-it takes a person's gamepad (sensor_msgs/Joy, :mod:`btac_ros.control.joy`): e-stop, pause,
-carry back, intervention; on an e-stop it calls the driver's ``~/relax`` (``servo_driver``'s
-or the simulator's, whichever answers). Names and QoS: :mod:`btac_ros.control.contract`.
+Subscribes ``joint_states`` (joints matched by name) and the progress: ``wheel_encoder``
+(cumulative pulses), or with ``progress_source`` odometry (``odom``) or a pose (``pose``);
+publishes ``forward_position_controller/commands`` (N targets), per step ``~/reward``
+(clipped pulses), ``~/distance`` (metres since the start) and ``~/step``, and
+``/diagnostics``. Services ``~/save_checkpoint`` and ``~/set_learning`` (false pauses
+learning, the policy still acts). With ``joy_topic`` it takes a person's gamepad
+(:mod:`btac_ros.control.joy`): e-stop, pause, carry back, intervention; on an e-stop it
+calls the drivers' ``~/relax``. Names, types and QoS: :mod:`btac_ros.control.contract`.
 
 This node only decodes messages and keeps the timers; every decision (which period, which
 observation, holds, re-sends, live parameters) is :class:`btac_ros.control.learner_loop.
@@ -29,7 +25,7 @@ from btac_ros.control.learner_loop import LearnerLoop
 from btac_ros.control.lockstep import stamp_ns
 from btac_ros.control import progress
 from btac_ros.view import step_message
-from btac_ros.control.progress import Pose, yaw_of
+from btac_ros.ros.messages import pose_of
 
 NAME = c.LEARNER_NODE
 SUMMARY = 'Binary-tree actor-critic learner node (btac_ros).'  # --help (also under -OO)
@@ -46,8 +42,7 @@ class LearnerNode:
         from std_msgs.msg import Float64, Float64MultiArray, Int32, MultiArrayDimension
         from std_srvs.srv import SetBool, Trigger
         from btac_ros.ros.diagnostics import DiagnosticsPublisher
-        from btac_ros.ros.qos import BEST_EFFORT_QOS, CLOCK_QOS, DEFAULT_QOS, RELIABLE_QOS, \
-            SENSOR_QOS
+        from btac_ros.ros.qos import topic_qos
 
         self.node, self.cfg = node, cfg
         self.log = node.get_logger()
@@ -58,38 +53,43 @@ class LearnerNode:
         self._cmd = Float64MultiArray()
         self._cmd.layout.dim = [MultiArrayDimension(label='joints', size=len(cfg.joints),
                                                     stride=len(cfg.joints))]
-        self.pub_cmd = node.create_publisher(Float64MultiArray, c.COMMANDS.name, RELIABLE_QOS)
-        self.pub_reward = node.create_publisher(Float64, c.REWARD.name, DEFAULT_QOS)
-        self.pub_distance = node.create_publisher(Float64, c.DISTANCE.name, DEFAULT_QOS)
+        self.pub_cmd = node.create_publisher(Float64MultiArray, c.COMMANDS.name,
+                                             topic_qos(c.COMMANDS))
+        self.pub_reward = node.create_publisher(Float64, c.REWARD.name, topic_qos(c.REWARD))
+        self.pub_distance = node.create_publisher(Float64, c.DISTANCE.name,
+                                                  topic_qos(c.DISTANCE))
         self.pub_step = node.create_publisher(Float64MultiArray, c.LEARNER_STEP.name,
-                                              BEST_EFFORT_QOS)
+                                              topic_qos(c.LEARNER_STEP))
         self._step_msg = Float64MultiArray()
         self._step_msg.layout.dim = [MultiArrayDimension(label=label, size=size, stride=size)
                                      for label, size in step_message.layout(len(cfg.joints))]
-        self.loop = LearnerLoop(cfg, send=self._send, learned=self._learned,
-                                log=self.log, changed=self._changed, relax=self._relax)
+        self.loop = LearnerLoop(cfg, send=self._send, learned=self._learned, log=self.log,
+                                changed=lambda: self.diagnostics.publish(), relax=self._relax)
         if self.loop.resume_note:
             self.log.info(self.loop.resume_note)
         self.diagnostics = DiagnosticsPublisher(node, NAME, self.loop.status)
         self.sub_js = node.create_subscription(JointState, c.JOINT_STATES.name,
-                                               self._on_joint_state, SENSOR_QOS)
+                                               self._on_joint_state,
+                                               topic_qos(c.JOINT_STATES))
         self.sub_enc = self.sub_progress = None
         if cfg.progress_source == progress.WHEEL:
             self.sub_enc = node.create_subscription(Int32, c.WHEEL_ENCODER.name,
-                                                    self._on_encoder, SENSOR_QOS)
+                                                    self._on_encoder,
+                                                    topic_qos(c.WHEEL_ENCODER))
         else:
             from geometry_msgs.msg import PoseStamped
             from nav_msgs.msg import Odometry
             odometry = cfg.progress_source == progress.ODOMETRY
             self.sub_progress = node.create_subscription(
                 Odometry if odometry else PoseStamped, cfg.progress_topic_name,
-                self._on_odometry if odometry else self._on_pose, SENSOR_QOS)
+                lambda m: self._on_pose(m.header, m.pose.pose if odometry else m.pose),
+                topic_qos(c.ODOM if odometry else c.POSE))
         self.relax_clients = [node.create_client(Trigger, name) for name in c.RELAX_SERVICES]
         self._relax_request = Trigger.Request()
         if cfg.joy_topic:
             from sensor_msgs.msg import Joy
             self.sub_joy = node.create_subscription(Joy, cfg.joy_topic, self._on_joy,
-                                                    RELIABLE_QOS)
+                                                    topic_qos(c.JOY))
         node.create_service(Trigger, c.SAVE_CHECKPOINT.name, self._srv_save)
         node.create_service(SetBool, c.SET_LEARNING.name, self._srv_set_learning)
         node.add_on_set_parameters_callback(self._on_set_parameters)
@@ -102,11 +102,8 @@ class LearnerNode:
         if cfg.mode == 'realtime' and self.sim_time:
             # Timers of the events executor do not follow sim time: /clock drives the steps.
             self.sub_clock = node.create_subscription(ClockMsg, c.CLOCK.name, self._on_clock,
-                                                      CLOCK_QOS)
-        self.log.info(
-            f'{cfg.algorithm} learner, {cfg.mode}{" (sim time)" if self.sim_time else ""}, '
-            f'{len(cfg.joints)} joints {list(cfg.joints)}, step {self.loop.ctl.step_count}, '
-            f'checkpoint {cfg.checkpoint_path or "off"}')
+                                                      topic_qos(c.CLOCK))
+        self.log.info(self.loop.start_line(self.sim_time))
 
     # -- outputs of the loop -------------------------------------------------------------
     def _send(self, command, label):
@@ -123,10 +120,8 @@ class LearnerNode:
             self._distance_msg.data = distance
             self.pub_distance.publish(self._distance_msg)
         if self.pub_step.get_subscription_count():
-            ctl = self.loop.ctl
-            values = {'step': ctl.step_count, 'reward': reward, 'distance_cm': 100 * distance,
-                      **ctl.step_report()}
-            self._step_msg.data = step_message.pack(values, len(self.cfg.joints))
+            self._step_msg.data = step_message.pack(self.loop.step_values(reward, distance),
+                                                    len(self.cfg.joints))
             self.pub_step.publish(self._step_msg)
         if self.loop.done:
             self._finish()
@@ -140,9 +135,6 @@ class LearnerNode:
     def failure(self):
         """Why the learner stopped on its own (one line), or None."""
         return self.loop.failure
-
-    def _changed(self):
-        self.diagnostics.publish()
 
     def _relax(self):
         """Ask every driver relax service that is there to let the servos go limp."""
@@ -159,9 +151,7 @@ class LearnerNode:
         return response
 
     def _srv_set_learning(self, request, response):
-        self.loop.ctl.learning = bool(request.data)
-        response.success = True
-        response.message = 'learning' if request.data else 'paused: acting only'
+        response.success, response.message = True, self.loop.set_learning(request.data)
         self.log.info(response.message)
         return response
 
@@ -192,17 +182,8 @@ class LearnerNode:
     def _on_encoder(self, msg):
         self.loop.encoder(time.monotonic(), int(msg.data), self.sim_time)
 
-    def _on_odometry(self, msg):
-        self._take_pose(msg.header, msg.pose.pose)
-
-    def _on_pose(self, msg):
-        self._take_pose(msg.header, msg.pose)
-
-    def _take_pose(self, header, pose):
-        p, q = pose.position, pose.orientation
-        self.loop.pose(time.monotonic(), Pose(stamp_ns(header.stamp.sec, header.stamp.nanosec),
-                                              header.frame_id, p.x, p.y,
-                                              yaw_of(q.x, q.y, q.z, q.w)), self.sim_time)
+    def _on_pose(self, header, pose):
+        self.loop.pose(time.monotonic(), pose_of(header, pose), self.sim_time)
 
     def _on_clock(self, msg):
         self.loop.clock(time.monotonic(), stamp_ns(msg.clock.sec, msg.clock.nanosec))
@@ -248,10 +229,6 @@ class LearnerNode:
         return self.loop.exit_line()
 
     # -- shutdown ------------------------------------------------------------------------
-    def summary(self):
-        """Return the loop's summary dict (steps, timing percentiles, counters)."""
-        return self.loop.summary()
-
     def close(self):
         """Save the checkpoint, flush the step log, write the summary."""
         self.loop.close()

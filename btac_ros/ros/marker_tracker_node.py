@@ -30,7 +30,7 @@ class MarkerTrackerNode:
     def __init__(self, node, cfg):
         from geometry_msgs.msg import PoseStamped
         from btac_ros.ros.diagnostics import DiagnosticsPublisher
-        from btac_ros.ros.qos import SENSOR_QOS
+        from btac_ros.ros.qos import topic_qos
         self.node, self.cfg, self.done = node, cfg, False
         self.log = node.get_logger()
         self.counters = Counters(COUNTERS)
@@ -38,7 +38,7 @@ class MarkerTrackerNode:
         self.capture = None
         self._pose = PoseStamped()
         self._pose.header.frame_id = c.FLOOR_FRAME
-        self.pub_pose = node.create_publisher(PoseStamped, c.POSE.name, SENSOR_QOS)
+        self.pub_pose = node.create_publisher(PoseStamped, c.POSE.name, topic_qos(c.POSE))
         self.diagnostics = DiagnosticsPublisher(node, NAME, self.status)
         self._csv = open(cfg.csv_path, 'w') if cfg.csv_path else None
         if self._csv is not None:
@@ -47,8 +47,10 @@ class MarkerTrackerNode:
             self._open_device()
         else:
             from sensor_msgs.msg import CameraInfo, Image
-            node.create_subscription(CameraInfo, c.CAMERA_INFO.name, self._on_info, SENSOR_QOS)
-            node.create_subscription(Image, c.CAMERA_IMAGE.name, self._on_image, SENSOR_QOS)
+            node.create_subscription(CameraInfo, c.CAMERA_INFO.name, self._on_info,
+                                     topic_qos(c.CAMERA_INFO))
+            node.create_subscription(Image, c.CAMERA_IMAGE.name, self._on_image,
+                                     topic_qos(c.CAMERA_IMAGE))
         self.log.info(f'tracking marker {cfg.marker_id} over floor markers '
                       f'{sorted(cfg.floor)} ({cfg.dictionary}) from '
                       f'{cfg.device or node.resolve_topic_name(c.CAMERA_IMAGE.name)}')

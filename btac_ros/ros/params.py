@@ -38,6 +38,25 @@ def plain(value):
     return value
 
 
+def on_live_parameter(node, name, check, apply):
+    """Take new values of the live parameter ``name``: ``apply(check(value))``.
+
+    A ConfigError of ``check`` refuses the value with its reason; other parameters pass.
+    """
+    from rcl_interfaces.msg import SetParametersResult
+    from btac_ros.core.settings import ConfigError
+
+    def callback(params):
+        for p in params:
+            if p.name == name:
+                try:
+                    apply(check(plain(p.value)))
+                except ConfigError as exc:
+                    return SetParametersResult(successful=False, reason=str(exc))
+        return SetParametersResult(successful=True)
+    node.add_on_set_parameters_callback(callback)
+
+
 def declare(node, params):
     """Declare every parameter (dynamically typed; the config validates) and return values.
 

@@ -15,14 +15,14 @@ import time
 
 from btac_ros.control import contract as c
 from btac_ros.control.encoder import wrap_count
+from btac_ros.control.driver_health import DriverHealth
 from btac_ros.control.status import Status
 from btac_ros.core.settings import param_table
 from btac_ros.drivers import encoder_inputs
 from btac_ros.control.driver_config import ServoDriverConfig
 from btac_ros.drivers.bus_servos import BusServos
 from btac_ros.drivers.hardware import open_board, open_i2c, open_encoder, open_servo_bus
-from btac_ros.drivers.pca9685 import actual_frequency
-from btac_ros.drivers.pca9685_servos import I2C_ERRORS, Pca9685Servos
+from btac_ros.drivers.pca9685_servos import Pca9685Servos
 
 NAME = c.SERVO_DRIVER_NODE
 PARAMS = param_table(ServoDriverConfig)
@@ -56,7 +56,7 @@ class ServoDriverNode:
         self.servos = self.bus = self.encoder = self.board = None
         self.startup_error = None
         self._resets_seen = 0
-        self._counted = 0
+        self.health = DriverHealth(cfg)
         self._js = JointState()
         self._js.name = list(cfg.joints)
         self._enc = Int32()
@@ -100,20 +100,9 @@ class ServoDriverNode:
 
     def activate(self):
         """Take the servos (goal = present, torque on, or the start pose) and publish."""
-        cfg = self.cfg
         self.servos.start(time.monotonic())
         self.active = True
-        if cfg.bus:
-            self.log.info(f'{len(cfg.joints)} {cfg.hardware} servos {list(cfg.ids)} '
-                          f'({", ".join(sorted(set(cfg.models)))}) on {cfg.port} at '
-                          f'{cfg.baudrate} baud, torque on at their present positions; '
-                          f'encoder {cfg.encoder}')
-        else:
-            frequency = actual_frequency(self.board.pre_scale)
-            self.log.info(f'{len(cfg.joints)} servos on channels {list(cfg.channels)} of the '
-                          f'{cfg.hardware} board at 0x{cfg.i2c_address:02x}, PWM '
-                          f'{frequency:.2f} Hz (PRE_SCALE {self.board.pre_scale}); encoder '
-                          f'{cfg.encoder}')
+        self.log.info(self.servos.describe())
         return True
 
     def deactivate(self):
@@ -204,28 +193,7 @@ class ServoDriverNode:
             state = 'inactive' if self.servos is not None else 'unconfigured'
             return Status('WARN', f'{state}: not driving the servos (~/change_state)',
                           {'hardware': self.cfg.hardware})
-        counters = {**self.servos.counters, **self.encoder.counters}
-        grew, self._counted = sum(counters.values()) > self._counted, sum(counters.values())
-        silent, held = getattr(self.servos, 'silent', ()), getattr(self.servos, 'held', {})
-        if silent:
-            level, message = 'ERROR', f'servo {", ".join(map(str, silent))} not answering'
-        elif held:
-            level, message = 'ERROR', '; '.join(f'servo {i} held, torque off: {reason}'
-                                                for i, reason in held.items())
-        elif counters.get(I2C_ERRORS):
-            level, message = 'ERROR', 'I2C writes failed (see i2c_errors): check the board'
-        elif self.servos.relaxed:
-            level, message = 'WARN', 'servos relaxed until the next command'
-        elif self.servos.timed_out:
-            level, message = 'WARN', f'no command for {self.cfg.command_timeout} s: holding'
-        elif grew:
-            level, message = 'WARN', 'bad commands, clamps or encoder events (see counters)'
-        else:
-            level, message = 'OK', 'running'
-        values = {'hardware': self.cfg.hardware, 'encoder': self.cfg.encoder,
-                  'commands': self.servos.commands, 'wheel_count': self.encoder.count,
-                  **counters}
-        return Status(level, message, values)
+        return self.health.status(self.servos, self.encoder)
 
     def waiting(self):
         """Return what the driver waits for: the first command (it holds until then)."""
@@ -261,54 +229,21 @@ SUMMARY = ('Hobby-servo driver: PCA9685 board over I2C, or Feetech / Dynamixel s
 
 
 def make(node, cfg):
-    """Return the driver node's shell on lifecycle ``node``; autostart: through to active."""
+    """Return the driver node's shell on managed ``node``; autostart: through to active."""
+    from btac_ros.ros.lifecycle import autostart
     shell = ServoDriverNode(node, cfg)
     node.shell = shell
     if cfg.autostart:
-        node.trigger_configure()
-        if shell.startup_error is not None:
-            shell.close()
-            raise shell.startup_error
-        node.trigger_activate()
+        autostart(node, shell)
     return shell
-
-
-def lifecycle_node(name):
-    """Return the managed node whose transitions call its ``shell`` (a ServoDriverNode)."""
-    from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
-
-    def result(ok):
-        return TransitionCallbackReturn.SUCCESS if ok else TransitionCallbackReturn.FAILURE
-
-    class DriverNode(LifecycleNode):
-        shell = None
-
-        def on_configure(self, state):
-            return result(self.shell.configure())
-
-        def on_activate(self, state):
-            return result(self.shell.activate())
-
-        def on_deactivate(self, state):
-            return result(self.shell.deactivate())
-
-        def on_cleanup(self, state):
-            return result(self.shell.cleanup())
-
-        def on_shutdown(self, state):
-            return result(self.shell.shutdown())
-
-        def on_error(self, state):
-            return result(self.shell.shutdown())
-
-    return DriverNode(name)
 
 
 def main(argv=None):
     from btac_ros.ros.runner import run_node
     argv = sys.argv if argv is None else argv
+    from btac_ros.ros.lifecycle import managed_node
     return run_node(argv, NAME, PARAMS, ServoDriverConfig, make, NAME, SUMMARY,
-                    make_node=lifecycle_node)
+                    make_node=managed_node)
 
 
 if __name__ == '__main__':

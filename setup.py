@@ -78,6 +78,8 @@ setup(
             'ruff==0.17.7',
             # Checks the layer contracts in setup.cfg (test/test_lint.py).
             'import-linter>=2.1,<3',
+            # Checks the public API's type hints (test/test_types.py): the reference checker.
+            'mypy>=1.10,<2',
             'colcon-core>=0.21,<0.22',
             'colcon-ros>=0.5,<0.6',
             'colcon-common-extensions>=0.3,<0.4',

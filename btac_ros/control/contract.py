@@ -8,6 +8,7 @@ data here (ROS-free); :mod:`btac_ros.ros.qos` builds the rclpy profiles from the
 See docs/driver_contract.md for what a driver must keep.
 """
 from dataclasses import dataclass
+from typing import List, Tuple
 
 from btac_ros.core import settings
 
@@ -46,7 +47,7 @@ class Topic:
     type: str
     qos: Qos
 
-    def absolute(self, node='learner'):
+    def absolute(self, node: str = 'learner') -> str:
         """Return the name as it resolves for ``node`` in the root namespace."""
         if self.name.startswith('~/'):
             return f'/{node}/{self.name[2:]}'
@@ -92,7 +93,7 @@ class Service:
     name: str
     type: str
 
-    def on(self, node):
+    def on(self, node: str) -> str:
         """Return the service's name on another ``node`` (relative: in the caller's namespace)."""
         return f'{node}/{self.name[2:]}' if self.name.startswith('~/') else self.name
 
@@ -117,7 +118,7 @@ NODES = (LEARNER_NODE, SIMULATOR_NODE, SERVO_DRIVER_NODE, TRACKER_NODE, RECORDER
          GAMEPAD_NODE, VIEWER_NODE)
 """The package's nodes: the sections a parameters file may hold (control.params_file)."""
 
-def resolve(topic, namespace='', node=LEARNER_NODE):
+def resolve(topic: Topic, namespace: str = '', node: str = LEARNER_NODE) -> str:
     """Return the absolute name of ``topic`` in ``namespace`` (``~/`` names: ``node``'s)."""
     name = topic.absolute(node)
     ns = namespace.strip('/')
@@ -130,7 +131,7 @@ VIEWER_TOPICS = ((JOINT_STATES, 'measured_joints'), (COMMANDS, 'commands'),
                  (CAMERA_IMAGE, 'image'), (DIAGNOSTICS, 'statuses'))
 
 
-def viewer_topics(namespace=''):
+def viewer_topics(namespace: str = '') -> List[Tuple[str, str, str]]:
     """Return [(absolute topic, message type, view method)] of the viewer in ``namespace``."""
     return [(resolve(t, namespace), t.type, method) for t, method in VIEWER_TOPICS]
 

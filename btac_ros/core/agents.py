@@ -17,6 +17,7 @@ order='alternating')`` and ``make_policy('flat', _, (8, 8), 140)`` is ``SoftmaxP
 the 2-joint learners of ``btac robot`` and the ROS learner, unchanged.
 """
 import math
+from typing import Any, Optional, Sequence, Union
 
 from btac_ros.core.actor_critic import ActorCritic
 from btac_ros.core.nd_tree_policy import LAYOUTS, NdTreePolicy, node_rows, uses_dense_store
@@ -40,6 +41,8 @@ BYTES_PER_SPARSE_ENTRY = 50
 """Upper estimate of a sparse entry's bytes: theta, trace and revived flag (17, up to 4/3 x
 while the arrays grow) and its hash-table place (12 bytes at 45-80 % load)."""
 _DENSE_ARRAYS = 3  # theta, e_pi and the update's scratch array, float64 each
+Policy = Union[SoftmaxPolicy, FactoredSoftmaxPolicy, NdTreePolicy, BinaryTreePolicy]
+"""The actor's policy types: flat, per-joint softmax, or a binary tree."""
 
 
 def _check(algorithm, layout):
@@ -54,13 +57,14 @@ def _tree_nodes(layout, shape):
     return sum(n - 1 for n in shape) if layout == 'factored' else math.prod(shape) - 1
 
 
-def is_dense_tree(layout, shape, n_features):
+def is_dense_tree(layout: str, shape: Sequence[int], n_features: int) -> bool:
     """Return True when 'btac' over ``shape`` uses the dense ``BinaryTreePolicy``."""
     return _tree_nodes(layout, shape) * n_features <= DENSE_TREE_MAX_ENTRIES \
         and math.prod(shape) <= DENSE_TREE_MAX_ACTIONS
 
 
-def make_policy(algorithm, layout, shape, n_features, *, prune_tol=PRUNE_TOL):
+def make_policy(algorithm: str, layout: str, shape: Sequence[int], n_features: int, *,
+                prune_tol: float = PRUNE_TOL) -> Policy:
     """Return the actor's policy over the joint-target grid ``shape`` (P_1, ..., P_N).
 
     ``layout`` (one of TREE_LAYOUTS) matters for 'btac' only. ``prune_tol`` is the sparse
@@ -82,7 +86,8 @@ def make_policy(algorithm, layout, shape, n_features, *, prune_tol=PRUNE_TOL):
     return BinaryTreePolicy.grid(shape, n_features, order=layout)
 
 
-def estimate_actor_mb(algorithm, layout, shape, n_features, *, n_active=None, steps=None):
+def estimate_actor_mb(algorithm: str, layout: str, shape: Sequence[int], n_features: int, *,
+                      n_active: Optional[int] = None, steps: Optional[int] = None) -> float:
     """Return the estimated actor memory in MB (10^6 bytes): theta, e_pi and helpers.
 
     Dense actors: rows x n_features x 3 float64 arrays (theta, e_pi, scratch), rows = prod(P)
@@ -115,8 +120,9 @@ def estimate_actor_mb(algorithm, layout, shape, n_features, *, n_active=None, st
     return entries * BYTES_PER_SPARSE_ENTRY / 1e6
 
 
-def check_actor_memory(algorithm, layout, shape, n_features, max_actor_mb, *, n_active=None,
-                       steps=None):
+def check_actor_memory(algorithm: str, layout: str, shape: Sequence[int], n_features: int,
+                       max_actor_mb: float, *, n_active: Optional[int] = None,
+                       steps: Optional[int] = None) -> float:
     """Raise ValueError (one line, naming the estimate) when the actor exceeds max_actor_mb."""
     limit = check_rate(max_actor_mb, 'max_actor_mb')
     mb = estimate_actor_mb(algorithm, layout, shape, n_features, n_active=n_active, steps=steps)
@@ -128,8 +134,9 @@ def check_actor_memory(algorithm, layout, shape, n_features, max_actor_mb, *, n_
     return mb
 
 
-def make_agent(algorithm, layout, shape, n_features, *, rates=PAPER_ROBOT, rng=None,
-               prune_tol=PRUNE_TOL):
+def make_agent(algorithm: str, layout: str, shape: Sequence[int], n_features: int, *,
+               rates: Any = PAPER_ROBOT, rng: Any = None,
+               prune_tol: float = PRUNE_TOL) -> ActorCritic:
     """Return the ``ActorCritic`` with ``make_policy``'s actor and the rates of ``rates``.
 
     ``rates``: any object with gamma, alpha_v, alpha_pi, lambda_v, lambda_pi (a

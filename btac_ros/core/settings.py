@@ -16,9 +16,12 @@ turns one into the node's ROS parameter table (and so its ``--help`` and YAML), 
 """
 from dataclasses import dataclass, field, fields
 import math
+from typing import Any, cast, Mapping, Sequence, Tuple, Type, TypeVar
+
+T = TypeVar('T')
 
 
-def setting(default, doc, live=False):
+def setting(default: Any, doc: str, live: bool = False) -> Any:
     """Return a dataclass field with ``default`` and its one-line meaning ``doc``.
 
     ``live``: a node may change it while running (others are read-only parameters).
@@ -26,7 +29,7 @@ def setting(default, doc, live=False):
     return field(default=default, metadata={'doc': doc, 'live': live})
 
 
-def doc(cls, name):
+def doc(cls: type, name: str) -> str:
     """Return the one-line meaning of field ``name`` of settings class ``cls``."""
     for f in fields(cls):
         if f.name == name:
@@ -37,7 +40,7 @@ def doc(cls, name):
 class ConfigError(ValueError):
     """A bad setting; ``str()`` is one line naming the parameter."""
 
-    def __init__(self, name, problem):
+    def __init__(self, name: str, problem: str) -> None:
         self.name = name
         self.problem = problem
         super().__init__(f"invalid parameter '{name}': {problem}")
@@ -53,19 +56,19 @@ class Param:
     live: bool = False
 
 
-def param_table(cls):
+def param_table(cls: type) -> Tuple['Param', ...]:
     """Return the :class:`Param` table of config dataclass ``cls`` (tuples become lists)."""
     return tuple(Param(f.name, list(f.default) if isinstance(f.default, tuple) else f.default,
                        f.metadata.get('doc', ''), f.metadata.get('live', False))
                  for f in fields(cls))
 
 
-def from_values(cls, values):
+def from_values(cls: Type[T], values: Mapping[str, Any]) -> T:
     """Build ``cls`` from a {name: value} dict of parameter values (ints taken as floats).
 
     Raises ConfigError naming the first bad parameter; unknown names are a ConfigError too.
     """
-    known = {f.name: f for f in fields(cls)}
+    known = {f.name: f for f in fields(cast(Any, cls))}
     kwargs = {}
     for name, value in values.items():
         if name not in known:
@@ -77,18 +80,18 @@ def from_values(cls, values):
     return cls(**kwargs)
 
 
-def check(cond, name, problem):
+def check(cond: Any, name: str, problem: str) -> None:
     """Raise ConfigError(name, problem) unless ``cond``."""
     if not cond:
         raise ConfigError(name, problem)
 
 
-def is_finite_number(x):
+def is_finite_number(x: Any) -> bool:
     """Return True for a finite int or float that is not a bool."""
     return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
 
 
-def is_int(x):
+def is_int(x: Any) -> bool:
     """Return True for an int that is not a bool."""
     return isinstance(x, int) and not isinstance(x, bool)
 
@@ -162,12 +165,12 @@ class RobotTask:
     steps: int = setting(3000, 'steps of one learning run (sec. 5: 3,000 steps)')
 
     @property
-    def metres_per_pulse(self):
+    def metres_per_pulse(self) -> float:
         """Return the floor distance of one pulse of the paper's wheel (m)."""
         return metres_per_pulse(self.wheel_diameter, self.pulses_per_rev)
 
 
-def metres_per_pulse(diameter, pulses_per_rev):
+def metres_per_pulse(diameter: float, pulses_per_rev: int) -> float:
     """Return the floor distance of one pulse of a wheel: pi * diameter / pulses_per_rev (m)."""
     return math.pi * diameter / pulses_per_rev
 
@@ -188,7 +191,7 @@ def _yaml_value(value):
     return repr(value)
 
 
-def param_yaml(node, params, header):
+def param_yaml(node: str, params: Sequence['Param'], header: str) -> str:
     """Return the text of ``config/<node>.yaml``: every parameter, its meaning as a comment.
 
     The files in ``config/`` are this text (a test compares them); ``header`` is the opening

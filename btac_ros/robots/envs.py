@@ -4,11 +4,13 @@ All wrap :class:`btac_ros.robots.crawler.CrawlerSim`, the same code the ROS simu
 wraps. Registered as ``gym.make('btac_ros.robots.envs:CrawlerA-v0')`` (and ``CrawlerB-v0``,
 ``CrawlerC-v0``).
 """
+from typing import Any, Optional, Sequence, Tuple
+
 import gymnasium as gym
 import numpy as np
 
 from btac_ros.core.reward import clip_reward
-from btac_ros.robots.crawler import CrawlerSim
+from btac_ros.robots.crawler import CrawlerSim, ServoConfig
 from btac_ros.robots.models import ROBOTS
 from btac_ros.robots.spaces import check_modes, JointSpaces
 
@@ -52,9 +54,10 @@ class CrawlerEnv(gym.Env):
 
     metadata = {'render_modes': ['human'], 'render_fps': 5}
 
-    def __init__(self, robot='a', *, obs='index', action='discrete', measured=False,
-                 max_episode_steps=3000, servo=None, render_mode=None, urdf_path=None,
-                 variant=0):
+    def __init__(self, robot: Any = 'a', *, obs: str = 'index', action: str = 'discrete',
+                 measured: bool = False, max_episode_steps: int = 3000,
+                 servo: Optional[ServoConfig] = None, render_mode: Optional[str] = None,
+                 urdf_path: Any = None, variant: int = 0) -> None:
         check_modes(obs, action)
         if render_mode not in (None, 'human'):
             raise ValueError(f"render_mode must be None or 'human', got {render_mode!r}")
@@ -80,11 +83,11 @@ class CrawlerEnv(gym.Env):
         self._t = 0
         self._count = 0
 
-    def decode_action(self, action):
+    def decode_action(self, action: Any) -> np.ndarray:
         """Return the joint indices (i1, ..., iN), int64[N], of ``action`` (ValueError if bad)."""
         return self.spaces.decode(action)
 
-    def encode_action(self, index):
+    def encode_action(self, index: Sequence[int]) -> int:
         """Return the flat (row-major) action of the joint indices ``index``."""
         return self.spaces.encode(index)
 
@@ -104,7 +107,8 @@ class CrawlerEnv(gym.Env):
                 'distance': self.sim.wheel.distance,
                 'joint_positions': self.sim.joint_positions()}
 
-    def reset(self, *, seed=None, options=None):
+    def reset(self, *, seed: Optional[int] = None,
+              options: Optional[dict] = None) -> Tuple[np.ndarray, dict]:
         """Start a new run: joints at random indices, robot at rest at the origin.
 
         ``options={'start_index': (i1, ..., iN)}`` starts at those indices instead.
@@ -119,7 +123,7 @@ class CrawlerEnv(gym.Env):
         self._count = self.sim.encoder_count()
         return self._observe(), self._info(0)
 
-    def step(self, action):
+    def step(self, action: Any) -> Tuple[np.ndarray, float, bool, bool, dict]:
         """Command the targets of ``action`` for one control period; reward = clipped pulses."""
         index = self.decode_action(action)
         self._index = index
@@ -130,11 +134,11 @@ class CrawlerEnv(gym.Env):
         truncated = self._t >= self.max_episode_steps
         return self._observe(), float(clip_reward(pulses)), False, truncated, self._info(pulses)
 
-    def render(self):
+    def render(self) -> None:
         """Nothing to do: with ``render_mode='human'`` the PyBullet window shows the robot."""
         return None
 
-    def close(self):
+    def close(self) -> None:
         """Close the physics client."""
         self.sim.close()
 
@@ -142,21 +146,21 @@ class CrawlerEnv(gym.Env):
 class CrawlerAEnv(CrawlerEnv):
     """Robot A (box body, two-link arm); see :class:`CrawlerEnv`."""
 
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs: Any) -> None:
         super().__init__('a', **kwargs)
 
 
 class CrawlerBEnv(CrawlerEnv):
     """Robot B (two boxes, bend and twist joints); see :class:`CrawlerEnv`."""
 
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs: Any) -> None:
         super().__init__('b', **kwargs)
 
 
 class CrawlerCEnv(CrawlerEnv):
     """Robot C (quadruped, a hip and a knee per leg: 8 joints); see :class:`CrawlerEnv`."""
 
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs: Any) -> None:
         super().__init__('c', **kwargs)
 
 

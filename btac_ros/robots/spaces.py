@@ -5,8 +5,11 @@ One helper for both envs (:class:`btac_ros.robots.envs.CrawlerEnv` in process an
 and ``obs='angle'`` a Box over the joint ranges; ``action='discrete'`` is Discrete(P ** N),
 the row-major flat index of (i1, ..., iN), and ``action='multi'`` MultiDiscrete([P] * N).
 """
+from typing import Any, Sequence
+
 from gymnasium import spaces
 import numpy as np
+import numpy.typing as npt
 
 OBSERVATIONS = ('index', 'angle')
 ACTIONS = ('discrete', 'multi')
@@ -23,8 +26,8 @@ def check_modes(obs: str, action: str) -> None:
 class JointSpaces:
     """The observation and action spaces of ``n_joints`` joints of ``positions`` each."""
 
-    def __init__(self, n_joints: int, positions: int, low, high, obs: str = 'index',
-                 action: str = 'discrete'):
+    def __init__(self, n_joints: int, positions: int, low: npt.ArrayLike, high: npt.ArrayLike,
+                 obs: str = 'index', action: str = 'discrete') -> None:
         check_modes(obs, action)
         n, k = int(positions), int(n_joints)
         self.action_mode = action
@@ -37,7 +40,7 @@ class JointSpaces:
         self.action_space = spaces.Discrete(self.n_actions) if action == 'discrete' else \
             spaces.MultiDiscrete([n] * k)
 
-    def decode(self, action) -> np.ndarray:
+    def decode(self, action: Any) -> np.ndarray:
         """Return the joint indices (i1, ..., iN), int64[N], of ``action`` (ValueError if bad)."""
         n, k, top = self.n_positions, self.n_joints, self.n_actions - 1
         a = np.asarray(action)
@@ -55,6 +58,6 @@ class JointSpaces:
             raise ValueError(f'action must be {k} ints in 0..{n - 1}, got {action!r}')
         return a.astype(np.int64)
 
-    def encode(self, index) -> int:
+    def encode(self, index: Sequence[int]) -> int:
         """Return the flat (row-major) action of the joint indices ``index``."""
         return int(np.ravel_multi_index(tuple(index), self.shape))

@@ -38,6 +38,7 @@ import pathlib
 import sys
 import tempfile
 import time
+from typing import Any, Optional, Sequence, Tuple
 import weakref
 
 import gymnasium as gym
@@ -60,10 +61,13 @@ class RosRobotEnv(gym.Env):
 
     metadata = {'render_modes': []}
 
-    def __init__(self, robot='a', *, joints=None, low=None, high=None, positions=8,
-                 namespace='', mode='lockstep', action='discrete', obs='index',
-                 launch_simulator=True, seed=0, max_episode_steps=3000, control_period=0.2,
-                 timeout=10.0, start_timeout=30.0, resend_timeout=0.25, log_dir=None):
+    def __init__(self, robot: Any = 'a', *, joints: Optional[Sequence[str]] = None,
+                 low: Optional[Sequence[float]] = None, high: Optional[Sequence[float]] = None,
+                 positions: int = 8, namespace: str = '', mode: str = 'lockstep',
+                 action: str = 'discrete', obs: str = 'index', launch_simulator: bool = True,
+                 seed: int = 0, max_episode_steps: int = 3000, control_period: float = 0.2,
+                 timeout: float = 10.0, start_timeout: float = 30.0,
+                 resend_timeout: float = 0.25, log_dir: Any = None) -> None:
         if mode not in MODES:
             raise ValueError(f'mode must be one of {MODES}, got {mode!r}')
         check_modes(obs, action)
@@ -96,12 +100,14 @@ class RosRobotEnv(gym.Env):
         self.start_timeout = float(start_timeout)
         self.resend_timeout = float(resend_timeout)
         self.namespace = namespace.strip('/')
-        self._proc = self._stopper = None
+        self._proc: Any = None
+        self._stopper: Optional[weakref.finalize] = None
         self._closed = False
         self._index = np.zeros(k, dtype=np.int64)
         self._t = self._count = self._stamp = 0
-        self._latest = None  # realtime: (stamp, angles, wall s) of the newest joint state
-        self._encoder = None  # the newest wheel_encoder count
+        # realtime: (stamp, angles, wall s) of the newest joint state
+        self._latest: Optional[Tuple[int, np.ndarray, float]] = None
+        self._encoder: Optional[int] = None  # the newest wheel_encoder count
         self._resent = [0]  # lockstep re-sends of the last step's command
         self._next = 0.0  # realtime: monotonic time of the next period boundary
         self.log_path = None
@@ -232,7 +238,7 @@ class RosRobotEnv(gym.Env):
         return future.result()
 
     # -- actions and observations ---------------------------------------------------------
-    def decode_action(self, action):
+    def decode_action(self, action: Any) -> np.ndarray:
         """Return the joint indices (int64[N]) of ``action``; ValueError if it is not one."""
         return self.spaces.decode(action)
 
@@ -252,7 +258,8 @@ class RosRobotEnv(gym.Env):
                 'resent': resent}
 
     # -- the Gymnasium API -----------------------------------------------------------------
-    def reset(self, *, seed=None, options=None):
+    def reset(self, *, seed: Optional[int] = None,
+              options: Optional[dict] = None) -> Tuple[np.ndarray, dict]:
         """Start an episode (lockstep: the simulator's reset; realtime: fresh sensors)."""
         super().reset(seed=seed)
         start = self.np_random.integers(0, self.n_positions, size=self.n_joints)
@@ -302,7 +309,7 @@ class RosRobotEnv(gym.Env):
         self._resent = resent
         return found[0] if self._spin_until(done, self.timeout) else None
 
-    def step(self, action):
+    def step(self, action: Any) -> Tuple[np.ndarray, float, bool, bool, dict]:
         """Command ``action`` for one control period; reward = clipped wheel pulses."""
         index = self.decode_action(action)
         angles = self._angles[np.arange(self.n_joints), index]
@@ -335,6 +342,7 @@ class RosRobotEnv(gym.Env):
         if not self._spin_until(lambda: self._fresh(now), self.timeout):
             raise TimeoutError(f'no fresh joint_states and wheel_encoder within '
                                f'{self.timeout:g} s')
+        assert self._latest is not None and self._encoder is not None  # fresh, just checked
         self._stamp, angles, _ = self._latest
         self._count = self._encoder
         self._index = self._nearest(angles)
@@ -350,6 +358,7 @@ class RosRobotEnv(gym.Env):
         if stale:
             return (self._observe(self._index), 0.0, False, True,
                     self._info(0, np.full(self.n_joints, np.nan), stale=True))
+        assert self._latest is not None and self._encoder is not None  # not stale
         self._stamp, measured, _ = self._latest
         pulses = wrap_difference(self._encoder, self._count, c.WHEEL_ENCODER_BITS)
         self._count = self._encoder
@@ -358,19 +367,19 @@ class RosRobotEnv(gym.Env):
         return (self._observe(self._index), float(clip_reward(pulses)), False, truncated,
                 self._info(pulses, measured))
 
-    def close(self):
+    def close(self) -> None:
         """Stop the simulator this env started; shut its ROS context down."""
         if self._closed:
             return
         self._closed = True
-        if self._proc is not None:
+        if self._stopper is not None:
             self._stopper()
         self._executor.shutdown()
         self.node.destroy_node()
         self._context.try_shutdown()
 
 
-def make_vector(n, robot='a', **kwargs):
+def make_vector(n: int, robot: Any = 'a', **kwargs: Any) -> gym.vector.SyncVectorEnv:
     """Return a gymnasium VectorEnv of ``n`` RosRobotEnv, in namespaces robot0..robot<n-1>.
 
     Each launches and owns its simulator (``seed`` + i) unless ``launch_simulator=False``,

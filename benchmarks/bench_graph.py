@@ -29,7 +29,7 @@ import tempfile
 import time
 
 from btac_ros.control import processes
-from btac_ros.experiments import graph
+from btac_ros.cli import graph
 
 HERE = pathlib.Path(__file__).resolve().parent
 

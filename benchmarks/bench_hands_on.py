@@ -4,7 +4,7 @@
    disk); this process plays the person on ``joy``. For each of ``--presses`` e-stops it
    measures, from the Joy message's publication: the last command the learner sent (as
    received), and the driver's full-off registers (``~/relax``) in the log. Then Start.
-2. Demonstration: :func:`btac_ros.experiments.hands_on.demonstrated_life` on Robot A, paired
+2. Demonstration: :func:`btac_ros.cli.hands_on.demonstrated_life` on Robot A, paired
    seeds: ``--shown`` demonstrated gait steps, then the learner alone, against the same seed
    with no demonstration; the distance over the last ``--alone`` steps, and the gait's own.
 
@@ -69,7 +69,7 @@ def estop_latency(presses):
 
 
 def demonstrations(seeds, shown, alone):
-    from btac_ros.experiments.hands_on import demonstrated_life
+    from btac_ros.cli.hands_on import demonstrated_life
     from btac_ros.robots.crawler import CrawlerSim
     from btac_ros.robots.gaits import run_gait
     rows = []

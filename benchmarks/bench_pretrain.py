@@ -19,7 +19,7 @@ import numpy as np
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from btac_ros.experiments.robot_cli import CM_PER_PULSE, NODE_ARMS, plot  # noqa: E402
+from btac_ros.cli.robot_cli import CM_PER_PULSE, NODE_ARMS, plot  # noqa: E402
 
 
 def btac(*args):

@@ -21,7 +21,7 @@ import sys
 import tempfile
 
 from btac_ros.control.bag import mcap_bytes
-from btac_ros.experiments import graph
+from btac_ros.cli import graph
 
 
 def cpu_ms(out, steps, info):

@@ -20,7 +20,7 @@ import time
 import numpy as np
 
 from btac_ros.core.state_coding import state_point
-from btac_ros.experiments import robot_cli
+from btac_ros.cli import robot_cli
 from btac_ros.robots.envs import CrawlerEnv
 
 BUDGET_S = 180.0

@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from btac_ros.experiments import robot_cli
+from btac_ros.cli import robot_cli
 
 CODINGS = ('hashed', 'pairs')
 LEARNERS = ('btac-alternating', 'btac-factored', 'flat-factored')

@@ -60,7 +60,7 @@ def time_physics(robot, steps):
 
 def time_btac(robot, steps):
     """Return the CPU ms per step of a ``btac robot`` BTAC run (the robot's tree), warm."""
-    from btac_ros.experiments import robot_cli
+    from btac_ros.cli import robot_cli
     from btac_ros.robots.models import model
     algorithm = f'btac-{model(robot).tree_layout}'
     robot_cli.run_task(robot_cli.Task(str(robot), algorithm, 1, 50))   # warm: env, kernels

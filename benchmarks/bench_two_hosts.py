@@ -1,7 +1,7 @@
 """Learner and simulator on two hosts: lockstep throughput and step time under faults.
 
 Runs ``btac graph`` on one host, then on two hosts (network namespaces joined by a veth
-pair, :mod:`btac_ros.experiments.hosts`) with no fault, 5 % packet loss, 20 ms delay (each
+pair, :mod:`btac_ros.cli.hosts`) with no fault, 5 % packet loss, 20 ms delay (each
 way) and a 3 s link cut in the middle of the run, and prints for each: the learner's
 steps/s between its first and last step, the mean wall time per step (one lockstep round
 trip: simulator step, learner step, two crossings of the link), the learner's
@@ -19,7 +19,7 @@ import pathlib
 import sys
 import tempfile
 
-from btac_ros.experiments import graph, hosts
+from btac_ros.cli import graph, hosts
 
 
 def main(argv=None):

@@ -15,7 +15,7 @@ import re
 import statistics
 import tempfile
 
-from btac_ros.experiments import graph
+from btac_ros.cli import graph
 
 
 def one(out, steps, seed, viewed):

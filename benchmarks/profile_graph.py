@@ -20,7 +20,7 @@ import sys
 import time
 
 from btac_ros.control import processes
-from btac_ros.experiments import graph
+from btac_ros.cli import graph
 
 PER_STEP = {  # node -> (label, frame pattern) of the per-step work shown inclusively
     'simulator': [('command callback', r'SimulatorNode\._on_command'),

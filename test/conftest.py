@@ -36,7 +36,7 @@ def sims():
 @pytest.fixture
 def namespaces_must_work():
     """Fail: as root the two-host tests must run, yet network namespaces cannot be made."""
-    from btac_ros.experiments import hosts
+    from btac_ros.cli import hosts
     pytest.fail(f'running as root, but network namespaces do not work: {hosts.unavailable()}')
 
 

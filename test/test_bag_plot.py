@@ -3,7 +3,7 @@ import pytest
 
 from btac_ros.cli import main as btac
 from btac_ros.control import bag
-from btac_ros.experiments import bag_plot as plot
+from btac_ros.cli import bag_plot as plot
 
 FLOAT64 = 'std_msgs/msg/Float64'
 

@@ -11,7 +11,7 @@ import pytest
 from btac_ros import cli
 from btac_ros.control import driver_checks as dc
 from btac_ros.control.encoder import wrap_difference
-from btac_ros.experiments import check_driver_cli as cd
+from btac_ros.cli import check_driver_cli as cd
 from btac_ros.control import contract as c
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -108,7 +108,7 @@ def test_options_reach_the_probe_unchanged_through_json():
 
 def test_options_are_parsed_without_rclpy():
     code = ('import sys; from btac_ros import cli; '
-            "from btac_ros.experiments import check_driver_cli as cd; "
+            "from btac_ros.cli import check_driver_cli as cd; "
             "cd.config_from_args(cli.build_parser(['check-driver']).parse_args("
             "['check-driver', '--joints', 'a,b,c', '--limits=-1:1', '--move'])); "
             "print('rclpy' in sys.modules)")

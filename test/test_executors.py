@@ -3,7 +3,7 @@ import sys
 
 import pytest
 
-from btac_ros.experiments import executors, robot_cli
+from btac_ros.cli import executors, robot_cli
 
 pytestmark = pytest.mark.timeout(180)
 

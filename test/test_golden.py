@@ -7,7 +7,7 @@ import hashlib
 
 import pytest
 
-from btac_ros.experiments import graph
+from btac_ros.cli import graph
 from ros_helpers import fresh_domain
 
 pytestmark = pytest.mark.timeout(120)

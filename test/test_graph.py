@@ -12,7 +12,7 @@ from btac_ros.control.checkpoint import load_checkpoint
 from btac_ros.control.learner_config import LearnerConfig
 from btac_ros.control.controller import LearningController
 from btac_ros.robots.crawler import default_servo
-from btac_ros.experiments import graph
+from btac_ros.cli import graph
 from btac_ros.control import contract as c
 from ros_helpers import child_env, Children, fresh_domain, InProcess, node_argv, wait_for
 

@@ -10,7 +10,7 @@ import pytest
 from btac_ros.control.learner_config import LearnerConfig
 from btac_ros.drivers.vendors import protocol
 from btac_ros.drivers.fake_bus import FakeBus, FakeServo
-from btac_ros.experiments.hands_on import demonstrated_life
+from btac_ros.cli.hands_on import demonstrated_life
 from btac_ros.control import contract as c
 from ros_helpers import child_env, Children, fresh_domain, InProcess, node_argv, wait_for
 from test_servo_driver_node import full_off, read_log

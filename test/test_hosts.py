@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from btac_ros.experiments import hosts
+from btac_ros.cli import hosts
 from ros_helpers import needs_namespaces
 
 REASON = hosts.unavailable()
@@ -95,7 +95,7 @@ def test_teardown_after_an_exception():
 HARNESS = """
 import signal
 import time
-from btac_ros.experiments import hosts
+from btac_ros.cli import hosts
 # KeyboardInterrupt on SIGINT even when the parent ignores it (a background job does).
 signal.signal(signal.SIGINT, signal.default_int_handler)
 with hosts.TwoHosts() as net:

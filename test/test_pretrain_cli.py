@@ -8,8 +8,8 @@ import pytest
 from btac_ros.cli import main
 from btac_ros.control.checkpoint import load_checkpoint
 from btac_ros.control.learner_loop import LearnerLoop
-from btac_ros.experiments import pretrain_cli
-from btac_ros.experiments.robot_life import robot_config
+from btac_ros.cli import pretrain_cli
+from btac_ros.cli.robot_life import robot_config
 from btac_ros.robots import crawler
 from btac_ros.robots.variants import HELD_OUT
 

@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from btac_ros.experiments import puddle_cli
+from btac_ros.cli import puddle_cli
 
 TINY = ['--runs', '3', '--trials', '4', '--actions', '4,8', '--dp-grid', '21']
 GOLDEN_ARGS = ['--runs', '3', '--trials', '5', '--actions', '4,16', '--dp-grid', '21',

@@ -13,7 +13,7 @@ import yaml
 
 from btac_ros.cli import main as btac
 from btac_ros.control import bag
-from btac_ros.experiments import bag_plot as plot, graph, hosts
+from btac_ros.cli import bag_plot as plot, graph, hosts
 from btac_ros.control import contract as c
 from ros_helpers import child_env, fresh_domain, InProcess, node_argv, wait_for
 

@@ -10,7 +10,7 @@ from btac_ros.cli import main
 from btac_ros.core.settings import PAPER_ROBOT, ROBOT_PROFILES
 from btac_ros.core.state_coding import state_point
 from btac_ros.core.tile_coding import TileCoder
-from btac_ros.experiments import robot_cli
+from btac_ros.cli import robot_cli
 
 # SHA-256 of distance.csv of `btac robot --robots a,b --algorithms btac,flat,random --runs 2
 # --steps 300 --jobs 1 --no-plot`, taken from the code before the N-joint and settings changes.

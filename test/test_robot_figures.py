@@ -2,7 +2,7 @@
 import numpy as np
 
 from btac_ros.robots.crawler import CrawlerSim
-from btac_ros.experiments.robot_figures import servo_trace
+from btac_ros.cli.robot_figures import servo_trace
 
 
 def test_camera_image_shows_the_robot():

@@ -15,7 +15,7 @@ import yaml
 from btac_ros.cli import main
 from btac_ros.drivers.vendors import protocol
 from btac_ros.drivers.fake_bus import FakeBus, FakeServo
-from btac_ros.experiments import graph
+from btac_ros.cli import graph
 from ros_helpers import child_env, Children, fresh_domain, node_argv, wait_for
 from test_servo_driver_node import Probe
 

@@ -12,7 +12,7 @@ import pytest
 
 from btac_ros.cli import main
 from btac_ros.core.settings import PAPER_ROBOT
-from btac_ros.experiments import robot_cli, sweep_cli as sweep
+from btac_ros.cli import robot_cli, sweep_cli as sweep
 
 pytestmark = pytest.mark.timeout(240)
 

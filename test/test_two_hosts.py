@@ -4,7 +4,7 @@ import json
 import numpy as np
 import pytest
 
-from btac_ros.experiments import graph, hosts
+from btac_ros.cli import graph, hosts
 from ros_helpers import fresh_domain, needs_namespaces
 
 REASON = hosts.unavailable()

@@ -58,7 +58,7 @@ def test_step_message_round_trips_and_refuses_a_bad_layout():
 
 def test_step_report_is_the_agents_own_numbers():
     from btac_ros.control.controller import LearningController
-    from btac_ros.experiments.robot_life import robot_config
+    from btac_ros.cli.robot_life import robot_config
     for robot in ('a', 'c'):
         ctl = LearningController(robot_config(robot))
         n = len(ctl.positions)

@@ -1,6 +1,6 @@
 """The rclpy probe of ``btac check-driver``: listen, inspect the graph, optionally move.
 
-``btac check-driver`` (:mod:`btac_ros.experiments.check_driver_cli`) parses and validates the
+``btac check-driver`` (:mod:`btac_ros.cli.check_driver_cli`) parses and validates the
 options and starts this module as a child process with them as JSON:
 ``python -m btac_ros.ros.check_driver_probe --config-json '{...}'``. For a bounded time it listens
 to whatever publishes ``joint_states`` and ``wheel_encoder`` (relative names, in the

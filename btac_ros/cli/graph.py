@@ -11,8 +11,8 @@ Run folder (``--out``): ``steps.csv`` (step,reward,distance_cm), ``learning_curv
 ``checkpoint.npz``, ``summary.json``, ``learner.log``, ``simulator.log``, ``ros_log/``.
 Earlier results in the folder are replaced: each run starts from scratch.
 ``--bag`` records the run into ``<out>/bag`` (rosbag2, MCAP; ``recorder.log``), see
-:mod:`btac_ros.experiments.record`; ``--hosts 2`` runs the simulator and the learner on two
-hosts (network namespaces), see :mod:`btac_ros.experiments.hosts`.
+:mod:`btac_ros.cli.record`; ``--hosts 2`` runs the simulator and the learner on two
+hosts (network namespaces), see :mod:`btac_ros.cli.hosts`.
 """
 from dataclasses import dataclass
 import json
@@ -31,8 +31,8 @@ import numpy as np
 from btac_ros.control import progress
 from btac_ros.control.bag import DEFAULT_TOPICS
 from btac_ros.control.contract import LEARNER_NODE, LEARNER_STEP
-from btac_ros.experiments import record
-from btac_ros.experiments.args import fail
+from btac_ros.cli import record
+from btac_ros.cli.args import fail
 from btac_ros.control.processes import start, stop
 
 BUS_LINK, COUNTER_LINK = 'servo_bus', 'wheel_counter'  # --bus: links to the ptys
@@ -45,9 +45,9 @@ PROGRESS = {'wheel': progress.WHEEL, 'odometry': progress.ODOMETRY, 'camera': pr
 
 def add_arguments(parser):
     from btac_ros.core.agents import ALGORITHMS
-    from btac_ros.experiments.args import domain_id, nonnegative_int, positive_float, \
+    from btac_ros.cli.args import domain_id, nonnegative_int, positive_float, \
         positive_int
-    from btac_ros.experiments.args import robot_arg
+    from btac_ros.cli.args import robot_arg
     parser.add_argument('--robot', default='a', type=robot_arg,
                         help='simulated robot: a, b, c (the 8-servo quadruped) or a robot '
                              'file (docs/your_robot.md) (a)')
@@ -252,7 +252,7 @@ def read_steps(path):
 
 def plot_curve(path, step, distance_cm, title):
     """Write the learning curve (distance against step, as the paper's Fig. 14)."""
-    from btac_ros.experiments.figures import pyplot
+    from btac_ros.cli.figures import pyplot
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(6, 4))
     ax.plot(step, distance_cm, lw=1.5)
@@ -272,7 +272,7 @@ class GraphRun:
     ``robot``: a name or a robot file; ``out``: the run folder; ``timeout``: s for the
     learner's run (None: from the steps). ``extra``: more learner ``--ros-args``;
     ``params_file``: the learner's parameters file. ``net``: a
-    :class:`btac_ros.experiments.hosts.TwoHosts` (entered): the simulator runs on its robot
+    :class:`btac_ros.cli.hosts.TwoHosts` (entered): the simulator runs on its robot
     host, the learner on its learner host. ``bag``: record the run into ``<out>/bag`` (the
     recorder runs beside the learner); ``bag_images``: the camera's images too.
     ``on_step(n)`` is called with the steps done so far while the run goes on (e.g. to cut
@@ -441,7 +441,7 @@ def tracker_table(out, control_period=0.2):
 
 def plot_track(path, table_path, title):
     """Draw a camera run's tracked floor position beside the true one, and the error."""
-    from btac_ros.experiments.figures import pyplot
+    from btac_ros.cli.figures import pyplot
     data = np.loadtxt(table_path, delimiter=',', skiprows=1, ndmin=2)
     plt = pyplot()
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 5), sharex=True,
@@ -499,7 +499,7 @@ def view_options(args):
 
 
 def run(args):
-    from btac_ros.experiments import hosts
+    from btac_ros.cli import hosts
     from btac_ros.robots.models import label
     if args.bus and (args.bag or args.progress != 'wheel'):
         return fail('graph', '--bus: the simulated bus carries the servos and the wheel; '
@@ -512,7 +512,7 @@ def run(args):
         except ParamsFileError as exc:
             return fail('graph', f'--params-file: {exc}')
     if args.checkpoint is not None and not args.params_file:
-        from btac_ros.experiments.robot_life import checkpoint_problem
+        from btac_ros.cli.robot_life import checkpoint_problem
         problem = checkpoint_problem(args.checkpoint, args.robot, algorithm=args.algorithm)
         if problem:
             return fail('graph', f'--checkpoint: {problem}')

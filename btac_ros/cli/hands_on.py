@@ -12,7 +12,7 @@ import numpy as np
 from btac_ros.control import joy
 from btac_ros.control.learner_loop import LearnerLoop
 from btac_ros.control.lockstep import WHEEL_JOINT
-from btac_ros.experiments.robot_life import life_seeds, robot_config
+from btac_ros.cli.robot_life import life_seeds, robot_config
 from btac_ros.robots.models import model
 
 NS = 1_000_000_000

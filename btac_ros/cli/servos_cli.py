@@ -13,7 +13,7 @@ LeRobot's range-of-motion recording does). It writes the present positions into 
 import sys
 
 from btac_ros.drivers import vendors
-from btac_ros.experiments.args import fail
+from btac_ros.cli.args import fail
 
 
 

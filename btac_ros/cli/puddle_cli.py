@@ -22,8 +22,8 @@ import time
 import numpy as np
 from tqdm import tqdm
 
-from btac_ros.experiments.args import add_no_plot, comma_list, fail, nonnegative_int, positive_int
-from btac_ros.experiments.puddle_figures import plot_curves
+from btac_ros.cli.args import add_no_plot, comma_list, fail, nonnegative_int, positive_int
+from btac_ros.cli.puddle_figures import plot_curves
 from btac_ros.puddle import ALGORITHMS
 from btac_ros.puddle.dp import DEFAULT_GRID, MIN_GRID, optimal_costs
 from btac_ros.puddle.sweep import learning_curves, run_sweep

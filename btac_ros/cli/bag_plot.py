@@ -11,7 +11,7 @@ step, as the paper's Fig. 14, and the histogram of the rewards.
 import pathlib
 
 from btac_ros.control import contract
-from btac_ros.experiments.args import fail
+from btac_ros.cli.args import fail
 
 FLOAT64 = contract.DISTANCE.type
 
@@ -59,7 +59,7 @@ def curve(bag, distance_topic=None, reward_topic=None):
 
 def draw(path, step, distance_cm, reward, title):
     """Write the two panels: learning curve and reward histogram."""
-    from btac_ros.experiments.figures import pyplot
+    from btac_ros.cli.figures import pyplot
     plt = pyplot()
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4))
     ax1.plot(step, distance_cm, lw=1.5)

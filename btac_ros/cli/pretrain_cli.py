@@ -4,7 +4,7 @@
    in turn (:mod:`btac_ros.robots.variants`, training seeds 1..499, none shared), ``--steps``
    steps on each; the parameters carry over from one variant to the next (a fresh transition
    at each change). The learner is the node's own controller
-   (:mod:`btac_ros.experiments.robot_life`), with the node's default rates.
+   (:mod:`btac_ros.cli.robot_life`), with the node's default rates.
 2. Candidates: the K learners' parameters and, for dense actors, their average (the mean of
    the K weight vectors w and theta).
 3. Validation: each candidate continues learning, as it would on a robot, for
@@ -32,10 +32,10 @@ import numpy as np
 from btac_ros.control import pretrained
 from btac_ros.control.checkpoint import save_checkpoint
 from btac_ros.control.learner_config import LIVE_PARAMS
-from btac_ros.experiments import executors
-from btac_ros.experiments.args import fail, nonnegative_int, positive_int, robot_arg
-from btac_ros.experiments.robot_cli import add_executor_arguments, check_out, default_steps
-from btac_ros.experiments.robot_life import live, make_controller, robot_config
+from btac_ros.cli import executors
+from btac_ros.cli.args import fail, nonnegative_int, positive_int, robot_arg
+from btac_ros.cli.robot_cli import add_executor_arguments, check_out, default_steps
+from btac_ros.cli.robot_life import live, make_controller, robot_config
 from btac_ros.robots.models import label, model
 from btac_ros.robots.variants import training_seed, validation_seed
 
@@ -200,7 +200,7 @@ def run(args):
     record = write_checkpoint(out / 'checkpoint.npz', robot, candidates[best], args, steps,
                               training, scores, best)
     (out / 'pretrain.json').write_text(json.dumps(record, indent=1) + '\n')
-    from btac_ros.experiments.robot_cli import CM_PER_PULSE
+    from btac_ros.cli.robot_cli import CM_PER_PULSE
     print(f'btac pretrain: robot {label(robot)}, {args.learners} learners x {args.variants} '
           f'variants x {steps} steps, validated on {args.validation_runs} x '
           f'{args.validation_steps} steps, in {wall:.1f} s ({args.jobs} {args.executor} job(s))')

@@ -12,7 +12,7 @@ Every bad input is one line and exit status 2, and writes nothing.
 import os
 import pathlib
 
-from btac_ros.experiments.args import fail, nonnegative_int, positive_int
+from btac_ros.cli.args import fail, nonnegative_int, positive_int
 
 COMMAND = 'robot-file'
 

@@ -17,7 +17,7 @@ from btac_ros.control import progress
 from btac_ros.control.contract import ENCODER_BITS, LEARNER_NODE, MAX_JOINTS, ODOM, POSE, \
     WHEEL_ENCODER_BITS
 from btac_ros.control.driver_checks import DriverCheckConfig
-from btac_ros.experiments.args import name_list, nonnegative_float, positive_float
+from btac_ros.cli.args import name_list, nonnegative_float, positive_float
 
 DEFAULT_JOINTS = ('joint1', 'joint2')
 DEFAULT_MAX_PULSE_RATE = 2000.0   # pulses/s: 10 revolutions/s of the paper's 200-pulse wheel

@@ -177,7 +177,7 @@ class TwoHosts:
                 _ip('-n', mid, 'link', 'set', 'dev', f'{self.dev[role]}x', 'up', 'promisc',
                     'on')
             self._relay = subprocess.Popen(
-                ['ip', 'netns', 'exec', mid, sys.executable, '-m', 'btac_ros.experiments.hosts',
+                ['ip', 'netns', 'exec', mid, sys.executable, '-m', 'btac_ros.cli.hosts',
                  'relay', f'{self.dev["robot"]}x', f'{self.dev["learner"]}x', str(self.seed)],
                 stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
             if self._relay.stdout.readline().strip() != 'ready':

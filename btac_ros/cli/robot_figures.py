@@ -1,6 +1,6 @@
 """Figures of the simulated robots for docs/robots.md (PyBullet's CPU renderer, DIRECT mode).
 
-``python -m btac_ros.experiments.robot_figures docs/figures`` writes ``robot_models.png``
+``python -m btac_ros.cli.robot_figures docs/figures`` writes ``robot_models.png``
 (Robots A, B and C in the poses of their hand-written gaits) and ``robot_servo_lag.png``
 (commanded vs measured angles of the first two joints during the gaits: the servo lag behind
 the hidden state).
@@ -10,7 +10,7 @@ import sys
 
 import numpy as np
 
-from btac_ros.experiments.figures import pyplot
+from btac_ros.cli.figures import pyplot
 from btac_ros.robots.crawler import CrawlerSim
 from btac_ros.robots.gaits import gait
 from btac_ros.robots.models import ROBOTS

@@ -1,5 +1,5 @@
 """Learning-curve figures for the puddle-world sweep (paper Figs. 7, 8, 10, 11, 12)."""
-from btac_ros.experiments.figures import pyplot
+from btac_ros.cli.figures import pyplot
 
 TITLES = {
     'btac': 'Binary-tree actor-critic (paper Fig. 7)',

@@ -8,7 +8,7 @@ import sys
 import time
 
 from btac_ros.control.contract import viewer_topics
-from btac_ros.experiments.args import fail
+from btac_ros.cli.args import fail
 from btac_ros.view import session
 
 NODE = 'btac_ros.ros.viewer_node'

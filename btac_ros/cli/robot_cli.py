@@ -32,7 +32,7 @@ executor (``--executor local|ray``) or the number of workers.
 (:mod:`btac_ros.robots.variants`; 1000 and up are the held-out ones) and measures the
 hand-written gait on each. ``--checkpoint FILE`` (from ``btac pretrain``) compares, paired by
 seed, 'pretrained' (the learner node's controller loading FILE as the node does,
-:mod:`btac_ros.experiments.robot_life`) with 'scratch' (the same learner from zero): the
+:mod:`btac_ros.cli.robot_life`) with 'scratch' (the same learner from zero): the
 steps to half the gait's speed and the distance over the first and the last 1000 steps.
 
 Outputs in ``--out``: ``distance.csv`` (robot,algorithm,seed,step,distance_cm; 'gait' rows are
@@ -50,8 +50,8 @@ from btac_ros.control.learner_config import LearnerConfig
 from btac_ros.core.agents import check_actor_memory, make_agent, make_coder, state_point, \
     TREE_LAYOUTS
 from btac_ros.core.settings import PAPER_ROBOT, PAPER_TASK, ROBOT_PROFILES
-from btac_ros.experiments import executors
-from btac_ros.experiments.args import add_no_plot, comma_list, fail, nonnegative_int, \
+from btac_ros.cli import executors
+from btac_ros.cli.args import add_no_plot, comma_list, fail, nonnegative_int, \
     positive_int, robot_list
 from btac_ros.robots.models import label, model, ROBOTS
 from btac_ros.robots.wheel import CM_PER_PULSE
@@ -262,7 +262,7 @@ def _env(robot, variant=0):
 def run_task(task):
     """Run one :class:`Task`; algorithm 'gait' runs the reference. Returns the pulse curve."""
     if task.algorithm in NODE_ARMS:
-        from btac_ros.experiments.robot_life import live, make_controller
+        from btac_ros.cli.robot_life import live, make_controller
         rates = {k: getattr(task.settings, k)
                  for k in ('gamma', 'alpha_v', 'alpha_pi', 'lambda_v', 'lambda_pi')}
         checkpoint = task.checkpoint if task.algorithm == 'pretrained' else None
@@ -468,7 +468,7 @@ LABELS = {'btac': 'binary-tree AC', 'flat': 'flat AC', 'random': 'random actions
 
 def plot(path, results, robots, algorithms, seeds, steps, cm_per_pulse=CM_PER_PULSE):
     """Save the Fig. 14 analogue: accumulated distance vs step, one panel per robot."""
-    from btac_ros.experiments.figures import pyplot
+    from btac_ros.cli.figures import pyplot
     plt = pyplot()
     fig, axes = plt.subplots(1, len(robots), figsize=(5.5 * len(robots), 4), squeeze=False)
     for ax, r in zip(axes[0], robots):
@@ -520,7 +520,7 @@ def check_checkpoint(checkpoint, robots, algorithms):
             "--checkpoint: needs the algorithm 'pretrained' (the default with --checkpoint)"
     if checkpoint is None:
         return '--algorithms pretrained needs --checkpoint FILE (from btac pretrain)'
-    from btac_ros.experiments.robot_life import checkpoint_problem
+    from btac_ros.cli.robot_life import checkpoint_problem
     for r in robots:
         problem = checkpoint_problem(checkpoint, r)
         if problem:

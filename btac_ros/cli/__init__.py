@@ -1,4 +1,4 @@
-"""The ``btac`` command: one sub-command per job, each in its own module.
+"""The ``btac`` command: one sub-command per job, each a module of this package.
 
 A sub-command module exposes ``add_arguments(parser)`` and ``run(args) -> int``.
 Modules are imported only when their sub-command runs, so ``btac puddle`` never
@@ -10,21 +10,21 @@ import sys
 
 SUMMARY = 'The btac command: one sub-command per job.'  # --help (also under python -OO)
 COMMANDS = {
-    'puddle': ('btac_ros.experiments.puddle_cli', 'Reproduce the puddle-world figures.'),
-    'robot': ('btac_ros.experiments.robot_cli', 'Reproduce Fig. 14 on the simulated robots.'),
-    'robot-file': ('btac_ros.experiments.robot_file_cli',
+    'puddle': ('btac_ros.cli.puddle_cli', 'Reproduce the puddle-world figures.'),
+    'robot': ('btac_ros.cli.robot_cli', 'Reproduce Fig. 14 on the simulated robots.'),
+    'robot-file': ('btac_ros.cli.robot_file_cli',
                    "Make, check and use your own robot's robot file from its URDF."),
-    'pretrain': ('btac_ros.experiments.pretrain_cli',
+    'pretrain': ('btac_ros.cli.pretrain_cli',
                  'Learn on randomized simulated robots; write a checkpoint.'),
-    'sweep': ('btac_ros.experiments.sweep_cli', 'Sensitivity of the learners to their rates.'),
-    'graph': ('btac_ros.experiments.graph', 'Run learner and simulator nodes as a ROS 2 graph.'),
-    'check-driver': ('btac_ros.experiments.check_driver_cli',
+    'sweep': ('btac_ros.cli.sweep_cli', 'Sensitivity of the learners to their rates.'),
+    'graph': ('btac_ros.cli.graph', 'Run learner and simulator nodes as a ROS 2 graph.'),
+    'check-driver': ('btac_ros.cli.check_driver_cli',
                      'Check a robot driver against the contract.'),
-    'record': ('btac_ros.experiments.record', 'Record topics as a rosbag2 bag (MCAP).'),
-    'servos': ('btac_ros.experiments.servos_cli',
+    'record': ('btac_ros.cli.record', 'Record topics as a rosbag2 bag (MCAP).'),
+    'servos': ('btac_ros.cli.servos_cli',
                'Scan and calibrate Feetech or Dynamixel serial-bus servos.'),
-    'plot': ('btac_ros.experiments.bag_plot', 'Learning curve and reward histogram of a bag.'),
-    'view': ('btac_ros.experiments.view_cli', 'Watch a graph (or a bag) live in Rerun.'),
+    'plot': ('btac_ros.cli.bag_plot', 'Learning curve and reward histogram of a bag.'),
+    'view': ('btac_ros.cli.view_cli', 'Watch a graph (or a bag) live in Rerun.'),
 }
 
 

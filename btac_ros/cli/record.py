@@ -18,7 +18,7 @@ import time
 
 from btac_ros.control import contract
 from btac_ros.control.bag import read_status
-from btac_ros.experiments.args import fail, positive_float
+from btac_ros.cli.args import fail, positive_float
 from btac_ros.control.processes import start, stop
 
 SIM_TOPICS = tuple(t.absolute() for t in (*contract.SENSOR_TOPICS, contract.CLOCK))

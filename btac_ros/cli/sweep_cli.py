@@ -45,8 +45,8 @@ import time
 import numpy as np
 
 from btac_ros.core.settings import ROBOT_PROFILES
-from btac_ros.experiments import executors, robot_cli
-from btac_ros.experiments.args import add_no_plot, comma_list, fail, nonnegative_int, positive_int
+from btac_ros.cli import executors, robot_cli
+from btac_ros.cli.args import add_no_plot, comma_list, fail, nonnegative_int, positive_int
 from btac_ros.robots.models import ROBOTS
 
 # name: (fields it sets, lowest, highest, lowest allowed, highest allowed).
@@ -336,7 +336,7 @@ def table(rows, gait_last, hits, seeds):
 
 def plot(folder, rows, robots, algorithms, params, grid, gait_last, seeds):
     """Save sweep_<robot>.png: last-1000 distance against each parameter (mean +- SE)."""
-    from btac_ros.experiments.figures import pyplot
+    from btac_ros.cli.figures import pyplot
     plt = pyplot()
     means = cell_means(rows, seeds)
     panels = [GRID_SEP.join(name for name, _ in params) or 'base'] if grid or not params \

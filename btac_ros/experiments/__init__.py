@@ -1,1 +1,0 @@
-"""Paper experiments run from the command line (no ROS)."""

@@ -2,6 +2,7 @@
 import os
 import pathlib
 import signal
+import subprocess
 import sys
 import time
 
@@ -168,17 +169,36 @@ def test_realtime_mode_steps_once_per_control_period(domain):
         processes.stop(sim)
 
 
-@pytest.mark.skipif('stable_baselines3' not in sys.modules and
-                    __import__('importlib').util.find_spec('stable_baselines3') is None,
+# The SB3 snippet of docs/gymnasium.md, made short: these replacements, each of which must hit.
+SB3_SHORTER = {'n_steps=512': 'n_steps=64', 'batch_size=64': 'batch_size=32',
+               'total_timesteps=5000': 'total_timesteps=128', 'range(1000)': 'range(10)'}
+
+
+def documented_sb3_snippet():
+    """Return the docs' Stable-Baselines3 snippet with fewer steps (SB3_SHORTER)."""
+    text = (pathlib.Path(__file__).resolve().parents[1] / 'docs' / 'gymnasium.md').read_text()
+    blocks = [b.split('```')[0] for b in text.split('```python\n')[1:]]
+    (snippet,) = [b for b in blocks if 'stable_baselines3' in b]
+    for long, short in SB3_SHORTER.items():
+        assert long in snippet, f'docs/gymnasium.md no longer has {long!r}'
+        snippet = snippet.replace(long, short)
+    return snippet
+
+
+def test_the_documented_sb3_snippet_is_the_one_the_next_test_runs():
+    snippet = documented_sb3_snippet()
+    compile(snippet, 'docs/gymnasium.md', 'exec')
+    assert "gym.make('btac_ros/RosRobot-v0'" in snippet and 'model.learn(' in snippet
+
+
+@pytest.mark.skipif(__import__('importlib').util.find_spec('stable_baselines3') is None,
                     reason='stable-baselines3 is not installed (pip install -e .[peers])')
-def test_the_docs_sb3_example_runs(domain):
-    from stable_baselines3 import PPO
-    env = ros_env('c', action='multi', log_dir=domain, max_episode_steps=64)
-    try:
-        model = PPO('MlpPolicy', env, n_steps=64, batch_size=32, seed=0, verbose=0)
-        model.learn(total_timesteps=128)
-    finally:
-        env.close()
+def test_the_documented_sb3_snippet_runs_with_fewer_steps(domain):
+    """Run docs/gymnasium.md's snippet as written, but 128 learning and 10 acting steps."""
+    run = subprocess.run([sys.executable, '-c', documented_sb3_snippet()],
+                         capture_output=True, text=True, timeout=170, env=dict(os.environ))
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert run.stdout.strip().endswith('cm in 1000 steps')
 
 
 def test_importing_btac_ros_gym_registers_the_id_without_loading_rclpy():

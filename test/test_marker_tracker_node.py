@@ -27,3 +27,37 @@ def test_a_bad_start_is_one_line_and_exit_2(tmp_path, fault):
     lines = (out.stdout + out.stderr).strip().splitlines()
     assert out.returncode == 2 and len(lines) == 1, out.stdout + out.stderr
     assert lines[0].startswith(f'marker_tracker: {line}'), lines
+
+
+def test_the_published_pose_is_where_the_simulated_robot_is(tmp_path):
+    """A realtime simulator with its camera; the tracker's pose against the true odometry."""
+    import math
+    from geometry_msgs.msg import PoseStamped
+    from nav_msgs.msg import Odometry
+    from btac_ros.control import contract as c
+    from btac_ros.robots.camera import marker_height
+    from btac_ros.ros.qos import topic_qos
+    from ros_helpers import Children, InProcess, wait_for
+    domain = fresh_domain()
+    kids = Children(child_env(domain, tmp_path), tmp_path)
+    g = InProcess(domain)
+    try:
+        node = g.node('probe')
+        poses, odoms = [], []
+        node.create_subscription(PoseStamped, c.POSE.name, poses.append, topic_qos(c.POSE))
+        node.create_subscription(Odometry, c.ODOM.name, odoms.append, topic_qos(c.ODOM))
+        kids.start('simulator', node_argv('simulator_node', mode='realtime', camera='true',
+                                          seed=3, publish_rate=10.0))
+        kids.start('tracker', node_argv('marker_tracker_node',
+                                        marker_height=f'{marker_height("a", 3):.6f}'))
+        wait_for(lambda: len(poses) >= 5 and odoms, 60, g.spin, 'poses from the tracker')
+        pose, odom = poses[-1], odoms[-1].pose.pose
+        assert pose.header.frame_id == c.FLOOR_FRAME
+        error = math.hypot(pose.pose.position.x - odom.position.x,
+                           pose.pose.position.y - odom.position.y)
+        assert error < 0.01, (pose.pose.position, odom.position)
+        q = pose.pose.orientation
+        assert abs(2 * math.atan2(q.z, q.w)) < 0.2   # the robot faces +x, as it started
+    finally:
+        g.close()
+        kids.close()

@@ -74,7 +74,7 @@ def test_registered_id_and_bad_actions(domain):
     try:
         env.reset(seed=0)
         for bad in (64, -1, 2.5, [1, 2]):
-            with pytest.raises(ValueError, match='not in Discrete'):
+            with pytest.raises(ValueError, match='action must be'):
                 env.step(bad)
         assert env.step(9)[4]['stale'] is False           # still usable after bad actions
     finally:

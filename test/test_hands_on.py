@@ -252,7 +252,7 @@ def test_carry_back_gives_no_reward_jump(fake_driver):
     wait_for(lambda: len(rewards) >= 4, 5, person.g.spin, 'rewards')
     assert rewards == [4.0, 4.0, 4.0, 5.0]                     # no -128 among them
     assert node.loop.ctl.distance_m == pytest.approx(17 * node.loop.ctl.progress.metres_per_unit)
-    assert node.summary()['counters']['carry_backs'] == 1
+    assert node.loop.summary()['counters']['carry_backs'] == 1
 
 
 def test_a_demonstration_teaches_robot_a(capsys):

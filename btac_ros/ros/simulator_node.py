@@ -108,14 +108,11 @@ class SimulatorNode:
                       f'{cfg.control_period} s, variant {cfg.variant}')
 
     # -- publishing ----------------------------------------------------------------------
-    def _stamp(self):
-        ns = round(self.sim.sim_time * 1e9)
-        return ns, divmod(ns, 1_000_000_000)
-
     def _publish(self):
         """Publish joint states, encoder and (lockstep) /clock of the current state."""
         if self.cfg.mode == 'lockstep':
-            ns, (sec, nanosec) = self._stamp()
+            ns = round(self.sim.sim_time * 1e9)
+            sec, nanosec = divmod(ns, 1_000_000_000)
             self._js.header.stamp.sec, self._js.header.stamp.nanosec = sec, nanosec
         else:
             ns = None
@@ -202,13 +199,15 @@ class SimulatorNode:
         response.success, response.message = True, 'motors limp until the next command'
         return response
 
+    steps = property(lambda self: self.cpu.steps, doc='The commands stepped so far.')
+
     def status(self):
         """Return the simulator's Status for /diagnostics."""
         level = 'WARN' if self.counters.take_new() else 'OK'
         message = 'bad commands in the last period (see counters)' if level == 'WARN' \
             else 'running'
         values = {'robot': self.cfg.robot, 'joints': len(self.sim.joint_names),
-                  'mode': self.cfg.mode, 'steps': self.cpu.steps,
+                  'mode': self.cfg.mode, 'steps': self.steps,
                   'sim_time': f'{self.sim.sim_time:.3f}', **self.counters}
         if self.camera is not None:
             values['carried_back'] = self.camera.carried

@@ -31,6 +31,7 @@ import numpy as np
 from btac_ros.control import progress
 from btac_ros.control.bag import DEFAULT_TOPICS
 from btac_ros.control.contract import LEARNER_NODE, LEARNER_STEP
+from btac_ros.core.settings import split_seed
 from btac_ros.cli import record
 from btac_ros.cli.args import fail
 from btac_ros.control.processes import start, stop
@@ -107,9 +108,9 @@ def add_arguments(parser):
 
 
 def seeds(seed):
-    """Return (simulator seed, learner seed), both spawned from ``seed``."""
-    sim_ss, learner_ss = np.random.SeedSequence(seed).spawn(2)
-    return int(sim_ss.generate_state(1)[0]), int(learner_ss.generate_state(1)[0])
+    """Return (simulator seed, learner seed) of ``seed`` (:func:`split_seed`)."""
+    sim_seed, learner_ss = split_seed(seed)
+    return sim_seed, int(learner_ss.generate_state(1)[0])
 
 
 def graph_domain(domain_id=None):

@@ -49,7 +49,7 @@ import numpy as np
 from btac_ros.control.learner_config import LearnerConfig
 from btac_ros.core.agents import check_actor_memory, make_agent, make_coder, state_point, \
     TREE_LAYOUTS
-from btac_ros.core.settings import PAPER_ROBOT, PAPER_TASK, ROBOT_PROFILES
+from btac_ros.core.settings import PAPER_ROBOT, PAPER_TASK, ROBOT_PROFILES, split_seed
 from btac_ros.cli import executors
 from btac_ros.cli.args import add_no_plot, comma_list, fail, nonnegative_int, \
     positive_int, robot_list
@@ -181,8 +181,8 @@ def check_memory(algorithm, shape, steps):
 
 def run_seeds(seed):
     """Return (env seed, learner seed) of one run, both spawned from ``seed``."""
-    env_ss, learner_ss = np.random.SeedSequence(seed).spawn(2)
-    return int(env_ss.generate_state(1)[0]), np.random.default_rng(learner_ss)
+    env_seed, learner_ss = split_seed(seed)
+    return env_seed, np.random.default_rng(learner_ss)
 
 
 def run_learner(env, algorithm, seed, steps, settings=PAPER_ROBOT, coding='auto'):

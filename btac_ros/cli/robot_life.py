@@ -11,6 +11,7 @@ import numpy as np
 from btac_ros.control.checkpoint import load_checkpoint
 from btac_ros.control.controller import LearningController
 from btac_ros.control.learner_config import LearnerConfig
+from btac_ros.core.settings import split_seed
 from btac_ros.robots.models import model
 
 
@@ -26,9 +27,13 @@ def robot_config(robot, **overrides):
 
 
 def life_seeds(seed):
-    """Return (start-pose seed, learner seed) of one life, both spawned from ``seed``."""
-    pose, learner = np.random.SeedSequence(seed).spawn(2)
-    return int(pose.generate_state(1)[0]), int(learner.generate_state(1)[0] % 2 ** 31)
+    """Return (start-pose seed, learner seed) of one life (:func:`split_seed`).
+
+    The learner seed is kept below 2^31, as the published pretraining and hands-on figures
+    were measured with (``btac graph`` passes the whole word; the streams differ there).
+    """
+    pose, learner = split_seed(seed)
+    return pose, int(learner.generate_state(1)[0] % 2 ** 31)
 
 
 def make_controller(robot, seed, *, checkpoint=None, params=None, **overrides):

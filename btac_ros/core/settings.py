@@ -175,6 +175,17 @@ def metres_per_pulse(diameter: float, pulses_per_rev: int) -> float:
     return math.pi * diameter / pulses_per_rev
 
 
+def split_seed(seed: int) -> Tuple[int, Any]:
+    """Return (world seed, learner SeedSequence) of a run's ``seed``: the one split.
+
+    The world seed (start poses, the simulator) is the first spawned child's first word;
+    the learner takes the second child (its own stream, or its first word as a node seed).
+    """
+    import numpy as np
+    world, learner = np.random.SeedSequence(seed).spawn(2)
+    return int(world.generate_state(1)[0]), learner
+
+
 PAPER_TASK = RobotTask()
 MAX_JOINTS = 32
 """The most servo joints of a robot: a robot file, the learner, a driver."""

@@ -193,7 +193,7 @@ def bad_files(tmp_path):
     cases['xacro error'] = (xacro / 'arm.yaml', ['xacro', 'unknown macro name: '
                                                           'xacro:no_such_macro'])
     (tmp_path / 'bad.yaml').write_text('name: [a\n')
-    cases['not yaml'] = (tmp_path / 'bad.yaml', ['not YAML', 'line'])
+    cases['not yaml'] = (tmp_path / 'bad.yaml', ['not valid YAML at line'])
     return cases
 
 

@@ -109,6 +109,13 @@ def robot_arg(text):
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
+def add_robot_argument(parser):
+    """Add ``--robot``: a shipped robot or a robot file (one spelling for every command)."""
+    parser.add_argument('--robot', default='a', type=robot_arg,
+                        help='simulated robot: a, b, c (the 8-servo quadruped) or a robot file '
+                             '(docs/your_robot.md) (a)')
+
+
 def robot_list(text):
     """Parse a comma list of distinct robots (names or robot files, as :func:`robot_arg`)."""
     items = [x.strip() for x in text.split(',') if x.strip()]

@@ -48,10 +48,8 @@ def add_arguments(parser):
     from btac_ros.core.agents import ALGORITHMS
     from btac_ros.cli.args import domain_id, nonnegative_int, positive_float, \
         positive_int
-    from btac_ros.cli.args import robot_arg
-    parser.add_argument('--robot', default='a', type=robot_arg,
-                        help='simulated robot: a, b, c (the 8-servo quadruped) or a robot '
-                             'file (docs/your_robot.md) (a)')
+    from btac_ros.cli.args import add_robot_argument
+    add_robot_argument(parser)
     parser.add_argument('--steps', type=positive_int, default=3000,
                         help='learning steps (3000)')
     parser.add_argument('--seed', type=nonnegative_int, default=0,

@@ -33,7 +33,7 @@ from btac_ros.control import pretrained
 from btac_ros.control.checkpoint import save_checkpoint
 from btac_ros.control.learner_config import LIVE_PARAMS
 from btac_ros.cli import executors
-from btac_ros.cli.args import fail, nonnegative_int, positive_int, robot_arg
+from btac_ros.cli.args import add_robot_argument, fail, nonnegative_int, positive_int
 from btac_ros.cli.robot_cli import add_executor_arguments, check_out, default_steps
 from btac_ros.cli.robot_life import live, make_controller, robot_config
 from btac_ros.robots.models import label, model
@@ -55,9 +55,7 @@ class Run(NamedTuple):
 
 
 def add_arguments(parser):
-    parser.add_argument('--robot', type=robot_arg, default='a',
-                        help='simulated robot: a, b, c or a robot file (docs/your_robot.md) '
-                             '(a)')
+    add_robot_argument(parser)
     parser.add_argument('--out', default='runs/pretrain', help='output folder (runs/pretrain)')
     parser.add_argument('--learners', type=positive_int, default=4,
                         help='K learners trained in parallel, then combined (4)')

@@ -21,6 +21,7 @@ from difflib import get_close_matches
 import re
 
 from btac_ros.control.contract import NODES
+from btac_ros.core.settings import yaml_error
 
 ROS_BUILTIN = ('use_sim_time', 'start_type_description_service')
 """Parameters rclpy declares on every node."""
@@ -52,13 +53,7 @@ def load_yaml(path):
     except UnicodeDecodeError as exc:
         raise ParamsFileError(f'{path}: not a text file ({exc.reason})') from None
     except yaml.YAMLError as exc:
-        mark = getattr(exc, 'problem_mark', None)
-        where = f' at line {mark.line + 1}, column {mark.column + 1}' if mark else ''
-        problem = getattr(exc, 'problem', None) or str(exc).splitlines()[0]
-        context, start = getattr(exc, 'context', None), getattr(exc, 'context_mark', None)
-        if context and start:
-            problem += f' ({context} from line {start.line + 1}, column {start.column + 1})'
-        raise ParamsFileError(f'{path}: not valid YAML{where}: {problem}') from None
+        raise ParamsFileError(f'{path}: {yaml_error(exc)}') from None
 
 
 def flatten(params, prefix=''):

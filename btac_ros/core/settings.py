@@ -175,6 +175,17 @@ def metres_per_pulse(diameter: float, pulses_per_rev: int) -> float:
     return math.pi * diameter / pulses_per_rev
 
 
+def yaml_error(exc: Exception) -> str:
+    """Return a YAML parse error as one line: where, what, and where an open item began."""
+    mark = getattr(exc, 'problem_mark', None)
+    where = f' at line {mark.line + 1}, column {mark.column + 1}' if mark else ''
+    problem = getattr(exc, 'problem', None) or str(exc).splitlines()[0]
+    context, start = getattr(exc, 'context', None), getattr(exc, 'context_mark', None)
+    if context and start:
+        problem += f' ({context} from line {start.line + 1}, column {start.column + 1})'
+    return f'not valid YAML{where}: {problem}'
+
+
 def split_seed(seed: int) -> Tuple[int, Any]:
     """Return (world seed, learner SeedSequence) of a run's ``seed``: the one split.
 

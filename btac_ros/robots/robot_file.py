@@ -29,7 +29,7 @@ import sys
 import yaml
 
 from btac_ros.core.nd_tree_policy import LAYOUTS as TREE_LAYOUTS
-from btac_ros.core.settings import MAX_JOINTS
+from btac_ros.core.settings import MAX_JOINTS, yaml_error
 from btac_ros.robots.servo_model import ServoConfig
 from btac_ros.robots.urdf_file import read_urdf, SERVO_TYPES, UrdfError
 
@@ -142,11 +142,10 @@ def read_yaml(path):
         data = yaml.safe_load(path.read_text())
     except OSError as exc:
         raise RobotFileError(f'robot file {path}: cannot read: {exc.strerror}') from None
+    except UnicodeDecodeError as exc:
+        raise RobotFileError(f'robot file {path}: not a text file ({exc.reason})') from None
     except yaml.YAMLError as exc:
-        mark = getattr(exc, 'problem_mark', None)
-        where = f' (line {mark.line + 1}, column {mark.column + 1})' if mark else ''
-        problem = getattr(exc, 'problem', None) or str(exc).splitlines()[0]
-        raise RobotFileError(f'robot file {path}: not YAML{where}: {problem}') from None
+        raise RobotFileError(f'robot file {path}: {yaml_error(exc)}') from None
     if not isinstance(data, dict):
         raise RobotFileError(f'robot file {path}: must be a mapping of keys, got '
                              f'{type(data).__name__}')

@@ -80,17 +80,17 @@ def _float(element, key):
     return None if value is None else float(value)
 
 
-def _own_package(folder):
-    """Return (name, folder) of the nearest package.xml at or above ``folder``, or None."""
+def packages_above(folder):
+    """Yield (name, folder) of each package.xml at or above ``folder``, nearest first."""
     for parent in (folder, *folder.parents):
         manifest = parent / 'package.xml'
         if manifest.is_file():
             try:
                 name = ET.parse(manifest).getroot().findtext('name')
             except ET.ParseError:
-                return None
-            return (name.strip(), parent) if name else None
-    return None
+                continue
+            if name and name.strip():
+                yield name.strip(), parent
 
 
 @contextlib.contextmanager
@@ -128,7 +128,7 @@ def expand(path, packages=None):
     if path.suffix not in XACRO_SUFFIXES:
         return path.read_text()
     import xacro
-    known = dict(filter(None, [_own_package(path.resolve().parent)]))
+    known = dict(list(packages_above(path.resolve().parent))[:1])  # the file's own package
     known.update(packages or {})
     try:
         with _ament_prefix(known):
@@ -141,16 +141,7 @@ def package_root(name, start, packages):
     """Return the folder of package ``name``: ``packages[name]``, or a package.xml above."""
     if name in packages:
         return pathlib.Path(packages[name])
-    for folder in (start, *start.parents):
-        manifest = folder / 'package.xml'
-        if manifest.is_file():
-            try:
-                found = ET.parse(manifest).getroot().findtext('name')
-            except ET.ParseError:
-                continue
-            if found is not None and found.strip() == name:
-                return folder
-    return None
+    return next((folder for found, folder in packages_above(start) if found == name), None)
 
 
 def resolve_uri(uri, folder, packages):

@@ -7,6 +7,9 @@ True on success. :func:`autostart` takes it through configure and activate.
 """
 
 
+TRANSITIONS = ('configure', 'activate', 'deactivate', 'cleanup', 'shutdown')
+
+
 def managed_node(name):
     """Return a LifecycleNode ``name`` whose transitions call ``node.shell``'s methods."""
     from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
@@ -17,24 +20,12 @@ def managed_node(name):
     class ManagedNode(LifecycleNode):
         shell = None
 
-        def on_configure(self, state):
-            return result(self.shell.configure())
+    def transition(method):
+        return lambda self, state: result(getattr(self.shell, method)())
 
-        def on_activate(self, state):
-            return result(self.shell.activate())
-
-        def on_deactivate(self, state):
-            return result(self.shell.deactivate())
-
-        def on_cleanup(self, state):
-            return result(self.shell.cleanup())
-
-        def on_shutdown(self, state):
-            return result(self.shell.shutdown())
-
-        def on_error(self, state):
-            return result(self.shell.shutdown())
-
+    for method in TRANSITIONS:
+        setattr(ManagedNode, f'on_{method}', transition(method))
+    ManagedNode.on_error = transition('shutdown')  # an error in a transition: let go
     return ManagedNode(name)
 
 

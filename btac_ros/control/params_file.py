@@ -21,7 +21,7 @@ from difflib import get_close_matches
 import re
 
 from btac_ros.control.contract import NODES
-from btac_ros.core.settings import yaml_error
+from btac_ros.core.settings import read_yaml
 
 ROS_BUILTIN = ('use_sim_time', 'start_type_description_service')
 """Parameters rclpy declares on every node."""
@@ -41,19 +41,10 @@ def _close(name, choices):
 
 def load_yaml(path):
     """Return the YAML document in ``path``; ParamsFileError (one line) if it cannot be read."""
-    import yaml
-
     try:
-        with open(path, encoding='utf-8') as stream:
-            return yaml.safe_load(stream)
-    except FileNotFoundError:
-        raise ParamsFileError(f'{path}: no such parameters file') from None
-    except OSError as exc:
-        raise ParamsFileError(f'{path}: cannot read: {exc.strerror}') from None
-    except UnicodeDecodeError as exc:
-        raise ParamsFileError(f'{path}: not a text file ({exc.reason})') from None
-    except yaml.YAMLError as exc:
-        raise ParamsFileError(f'{path}: {yaml_error(exc)}') from None
+        return read_yaml(path, missing='no such parameters file')
+    except ValueError as exc:
+        raise ParamsFileError(f'{path}: {exc}') from None
 
 
 def flatten(params, prefix=''):

@@ -175,15 +175,30 @@ def metres_per_pulse(diameter: float, pulses_per_rev: int) -> float:
     return math.pi * diameter / pulses_per_rev
 
 
-def yaml_error(exc: Exception) -> str:
-    """Return a YAML parse error as one line: where, what, and where an open item began."""
-    mark = getattr(exc, 'problem_mark', None)
-    where = f' at line {mark.line + 1}, column {mark.column + 1}' if mark else ''
-    problem = getattr(exc, 'problem', None) or str(exc).splitlines()[0]
-    context, start = getattr(exc, 'context', None), getattr(exc, 'context_mark', None)
-    if context and start:
-        problem += f' ({context} from line {start.line + 1}, column {start.column + 1})'
-    return f'not valid YAML{where}: {problem}'
+def read_yaml(path: Any, missing: str = 'no such file') -> Any:
+    """Return the YAML document in ``path``; ValueError (one line, without the path) if not.
+
+    ``missing``: the line for a file that is not there. A parse error names where and what,
+    and where an item left open began.
+    """
+    import yaml
+    try:
+        with open(path, encoding='utf-8') as stream:
+            return yaml.safe_load(stream)
+    except FileNotFoundError:
+        raise ValueError(missing) from None
+    except OSError as exc:
+        raise ValueError(f'cannot read: {exc.strerror}') from None
+    except UnicodeDecodeError as exc:
+        raise ValueError(f'not a text file ({exc.reason})') from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, 'problem_mark', None)
+        where = f' at line {mark.line + 1}, column {mark.column + 1}' if mark else ''
+        problem = getattr(exc, 'problem', None) or str(exc).splitlines()[0]
+        context, start = getattr(exc, 'context', None), getattr(exc, 'context_mark', None)
+        if context and start:
+            problem += f' ({context} from line {start.line + 1}, column {start.column + 1})'
+        raise ValueError(f'not valid YAML{where}: {problem}') from None
 
 
 def split_seed(seed: int) -> Tuple[int, Any]:

@@ -26,10 +26,9 @@ import math
 import pathlib
 import sys
 
-import yaml
-
 from btac_ros.core.nd_tree_policy import LAYOUTS as TREE_LAYOUTS
-from btac_ros.core.settings import MAX_JOINTS, yaml_error
+from btac_ros.core import settings
+from btac_ros.core.settings import MAX_JOINTS
 from btac_ros.robots.servo_model import ServoConfig
 from btac_ros.robots.urdf_file import read_urdf, SERVO_TYPES, UrdfError
 
@@ -139,13 +138,9 @@ def read_yaml(path):
     """Return the mapping of robot file ``path`` (RobotFileError: missing, not YAML, a key)."""
     path = pathlib.Path(path)
     try:
-        data = yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise RobotFileError(f'robot file {path}: cannot read: {exc.strerror}') from None
-    except UnicodeDecodeError as exc:
-        raise RobotFileError(f'robot file {path}: not a text file ({exc.reason})') from None
-    except yaml.YAMLError as exc:
-        raise RobotFileError(f'robot file {path}: {yaml_error(exc)}') from None
+        data = settings.read_yaml(path)
+    except ValueError as exc:
+        raise RobotFileError(f'robot file {path}: {exc}') from None
     if not isinstance(data, dict):
         raise RobotFileError(f'robot file {path}: must be a mapping of keys, got '
                              f'{type(data).__name__}')

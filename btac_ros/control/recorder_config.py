@@ -28,8 +28,7 @@ class RecorderConfig:
                                            'the types of topics not recorded by default')
     status_path: str = setting('', "JSON file the recorder keeps up to date: topics subscribed, "
                                    "matched to a publisher and received ('' = none)")
-    images: bool = setting(False, 'also record camera/image_raw (about 230 KB a 320x240 '
-                                  'frame; off by default)')
+    images: bool = setting(False, 'also record camera/image_raw (230 KB a 320x240 frame)')
     nice: int = setting(10, 'niceness added to the recorder process (0-19): where the CPU is '
                             'short it yields to the learner and the driver, and catches up '
                             'from its queue')

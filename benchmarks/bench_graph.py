@@ -12,7 +12,7 @@ Measured in one run, so the machine's load is the same for all three:
 
 It prints the steps/s of each, the ratio marginal graph step / in-process step (target:
 <= 2.0), the learner's latency percentiles and the CPU per step of both nodes, with the
-machine's load average. ``--runs 3`` repeats the graph runs and prints the median ratio.
+machine's load average. The target is the median of three runs: run it three times.
 
     .venv/bin/python benchmarks/bench_graph.py --short 1000 --long 4000
 """

@@ -341,3 +341,18 @@ def test_xacro_find_resolves_the_robot_files_packages_and_its_own(tmp_path):
     assert model(path).joint_names == ('joint1', 'joint2')
     import os
     assert 'btac_ament_' not in os.environ.get('AMENT_PREFIX_PATH', '')
+
+
+def test_check_names_a_robot_that_sinks_or_explodes(tmp_path, capsys):
+    heavy = A_URDF.read_text().replace('<mass value="0.40"/>', '<mass value="400"/>', 1)
+    code, _, err = run_cli(capsys, 'robot-file', 'check',
+                           str(write_robot(tmp_path, 'arm.urdf', heavy)))
+    assert code == 2 and 'sinks into the floor' in err and len(err.strip().splitlines()) == 1
+    import pybullet as pb
+    from btac_ros.robots.robot_check import check_physics, RobotCheckError
+    with CrawlerSim('a') as sim:
+        check_physics(pb, sim, 'at rest')               # as built: fine
+        cid, body = sim.client
+        pb.resetBaseVelocity(body, [20.0, 0, 0], [0, 0, 0], physicsClientId=cid)
+        with pytest.raises(RobotCheckError, match=r'exploded \(base speed 20.0 m/s'):
+            check_physics(pb, sim, 'random steps')

@@ -82,8 +82,10 @@ def check_physics(pb, sim, what):
     contacts = pb.getContactPoints(body, sim.floor, physicsClientId=cid)
     deepest = min((c[8] for c in contacts), default=0.0)
     if deepest < -SINK_M or pos[2] < -SINK_M:
-        raise RobotCheckError(f'{what}: the robot sinks into the floor ({-deepest * 1000:.0f} '
-                              'mm deep): check its collision shapes, masses and max_torque')
+        how = f'{-deepest * 1000:.0f} mm deep' if deepest < -SINK_M else \
+            f'the base {-pos[2] * 1000:.0f} mm below it'
+        raise RobotCheckError(f'{what}: the robot sinks into the floor ({how}): check its '
+                              'collision shapes, masses and max_torque')
     return -deepest
 
 

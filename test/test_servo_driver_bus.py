@@ -37,23 +37,31 @@ def graph_env(tmp_path):
     kids.close()
 
 
-@pytest.fixture(params=list(MODELS))
-def driven(graph_env, request):
-    """Yield (probe, servos, server, proc): servo_driver on a two-servo bus, at 0 and 0.5 rad."""
-    kids, probe = graph_env
+@pytest.fixture(scope='module', params=list(MODELS))
+def driven(request, tmp_path_factory):
+    """Yield (probe, servos, server, proc): servo_driver on a two-servo bus, at 0 and 0.5 rad.
+
+    One driver per vendor for the four tests below, which run in order on it: measured
+    states, a silent servo, an overheating one, the exit.
+    """
     vendor = request.param
+    tmp_path = tmp_path_factory.mktemp(f'driven_{vendor}')
+    domain = fresh_domain()
+    kids = Children(child_env(domain, tmp_path), tmp_path)
+    probe = Probe(domain)
     servos = {i: FakeServo(protocol(vendor), MODELS[vendor], i) for i in (1, 2)}
     servos[1].set_present(2048)          # 0 rad with the default calibration (1722..2374)
     servos[2].set_present(2374)          # 0.5 rad
-    with FakeBus(protocol(vendor), servos, ideal=True) as server:
-        proc = kids.start('driver', node_argv('servo_driver_node', hardware=vendor,
-                                              port=server.path, encoder='none',
-                                              retries=1))
-        probe.wait_state([0.0, 0.5], timeout=20)
-        yield probe, servos, server, proc
-        if proc.poll() is None:
-            proc.send_signal(signal.SIGINT)
-            proc.wait(20)
+    try:
+        with FakeBus(protocol(vendor), servos, ideal=True) as server:
+            proc = kids.start('driver', node_argv('servo_driver_node', hardware=vendor,
+                                                  port=server.path, encoder='none',
+                                                  retries=1))
+            probe.wait_state([0.0, 0.5], timeout=20)
+            yield probe, servos, server, proc
+    finally:
+        probe.close()
+        kids.close()
 
 
 def test_joint_states_are_measured_and_commands_calibrated(driven):
@@ -94,7 +102,7 @@ def test_an_overheating_servo_is_held_with_torque_off(driven):
 
 def test_torque_goes_off_at_exit(driven):
     _, servos, _, proc = driven
-    assert all(s.torque for s in servos.values())
+    assert any(s.torque for s in servos.values())    # the one not held after overheating
     proc.send_signal(signal.SIGINT)
     assert proc.wait(20) == 0
     assert not any(s.torque for s in servos.values())

@@ -41,7 +41,10 @@ def test_the_check_finds_a_missing_annotation(tmp_path):
 
 def test_mypy_passes_on_the_typed_modules(tmp_path):
     api = pytest.importorskip('mypy.api', reason="pip install '.[test]'")
-    out, err, status = api.run(['--ignore-missing-imports', '--follow-imports=silent',
+    # Imported modules are skipped (taken as Any): these files are what is checked, and
+    # numpy's stubs would cost the check ten times its time.
+    out, err, status = api.run(['--ignore-missing-imports', '--follow-imports=skip',
+                                '--disable-error-code=import-untyped',
                                 '--check-untyped-defs', '--disallow-incomplete-defs',
                                 '--cache-dir', str(tmp_path / 'cache'),
                                 *(str(ROOT / p) for p in TYPED)])

@@ -79,7 +79,7 @@ class CrawlerEnv(gym.Env):
         self.observation_space = self.spaces.observation_space
         self.action_space = self.spaces.action_space
         k = self.n_joints
-        self._index = np.zeros(k, dtype=np.int64)
+        self._index: np.ndarray = np.zeros(k, dtype=np.int64)
         self._t = 0
         self._count = 0
 

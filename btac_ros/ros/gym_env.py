@@ -59,7 +59,7 @@ SPIN = 0.005  # s per executor spin while waiting
 class RosRobotEnv(gym.Env):
     """A Gymnasium env over the ROS 2 robot contract (module docstring)."""
 
-    metadata = {'render_modes': []}
+    metadata: dict = {'render_modes': []}
 
     def __init__(self, robot: Any = 'a', *, joints: Optional[Sequence[str]] = None,
                  low: Optional[Sequence[float]] = None, high: Optional[Sequence[float]] = None,
@@ -103,7 +103,7 @@ class RosRobotEnv(gym.Env):
         self._proc: Any = None
         self._stopper: Optional[weakref.finalize] = None
         self._closed = False
-        self._index = np.zeros(k, dtype=np.int64)
+        self._index: np.ndarray = np.zeros(k, dtype=np.int64)
         self._t = self._count = self._stamp = 0
         # realtime: (stamp, angles, wall s) of the newest joint state
         self._latest: Optional[Tuple[int, np.ndarray, float]] = None

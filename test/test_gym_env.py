@@ -35,9 +35,10 @@ def ros_env(robot='a', **kw):
 EXAMPLE = str(pathlib.Path(__file__).resolve().parents[1] / 'examples' / 'hexapod.yaml')
 
 
-# The example hexapod: a user's robot file (xacro, package:// meshes) through the simulator node.
-@pytest.mark.parametrize('robot', ['a', 'c', EXAMPLE])
-def test_rewards_equal_the_in_process_env_for_the_same_seed_and_actions(domain, robot):
+# The example hexapod: a user's robot file (xacro, package:// meshes) through the simulator
+# node; fewer steps (its physics and 12 joints cost the most per step).
+@pytest.mark.parametrize('robot, steps', [('a', 500), ('c', 500), (EXAMPLE, 150)])
+def test_rewards_equal_the_in_process_env_for_the_same_seed_and_actions(domain, robot, steps):
     env, ref = ros_env(robot, seed=0, log_dir=domain), CrawlerEnv(robot)
     try:
         obs, _ = env.reset(seed=11)
@@ -45,7 +46,7 @@ def test_rewards_equal_the_in_process_env_for_the_same_seed_and_actions(domain, 
         np.testing.assert_array_equal(obs, obs_ref)
         rng = np.random.default_rng(3)
         rewards, expected = [], []
-        for _ in range(500):
+        for _ in range(steps):
             action = int(rng.integers(env.action_space.n))
             obs, reward, terminated, truncated, info = env.step(action)
             obs_ref, reward_ref, *_ = ref.step(action)

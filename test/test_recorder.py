@@ -199,15 +199,39 @@ def test_record_cli_bad_options(tmp_path, capsys):
     assert 'must be a finite number > 0' in capsys.readouterr().err
 
 
-def test_bag_images_records_the_camera_frames_of_a_camera_run(tmp_path):
-    with isolated() as net:
-        code, _ = graph.run_graph(graph.GraphRun(
-            'a', 15, 2, tmp_path, progress=False, domain_id=fresh_domain(), bag=True,
-            bag_images=True, source='camera', net=net))
-    assert code == 0, (tmp_path / 'learner.log').read_text()
+def test_images_records_the_camera_frames(tmp_path):
+    """The recorder with ``images`` beside a realtime simulator with its camera."""
+    from btac_ros.cli import record
+    from ros_helpers import Children
+    env = child_env(fresh_domain(), tmp_path)
+    kids = Children(env, tmp_path)
     image = c.CAMERA_IMAGE.absolute()
+    try:
+        kids.start('simulator', node_argv('simulator_node', mode='realtime', camera='true',
+                                          publish_rate=10.0))
+        recorder, status = record.start_recorder(tmp_path / 'bag', env,
+                                                 tmp_path / 'recorder.log', images=True)
+        kids.procs.append(recorder)
+        record.wait_ready(recorder, status, received=[image])
+        time.sleep(0.5)
+    finally:
+        kids.close()
+    assert recorder.returncode == 0, kids.log('recorder')
     msgtype, frames = bag.read_topics(tmp_path / 'bag', [image])[image]
-    assert msgtype == c.CAMERA_IMAGE.type and len(frames) >= 10
+    assert msgtype == c.CAMERA_IMAGE.type and len(frames) >= 2
     first = frames[0][1]
     assert (first.width, first.height, first.encoding) == (320, 240, 'rgb8')
     assert len(first.data) == 320 * 240 * 3
+
+
+def test_btac_record_and_graph_pass_images_to_the_recorder(monkeypatch, tmp_path):
+    from btac_ros.cli import record
+    assert 'images:=true' in record.recorder_argv(tmp_path / 'b', images=True)
+    assert 'images:=true' not in ' '.join(record.recorder_argv(tmp_path / 'b'))
+    seen = {}
+    monkeypatch.setattr(record, 'start_recorder',
+                        lambda *a, **kw: seen.update(kw) or (_ for _ in ()).throw(OSError))
+    with pytest.raises(OSError):
+        graph.run_graph(graph.GraphRun('a', 5, 0, tmp_path, progress=False, bag=True,
+                                       bag_images=True, domain_id=fresh_domain()))
+    assert seen['images'] is True

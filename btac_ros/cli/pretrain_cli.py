@@ -34,7 +34,7 @@ from btac_ros.control.checkpoint import save_checkpoint
 from btac_ros.control.learner_config import LIVE_PARAMS
 from btac_ros.cli import executors
 from btac_ros.cli.args import add_robot_argument, fail, nonnegative_int, positive_int
-from btac_ros.cli.robot_cli import add_executor_arguments, check_out, default_steps
+from btac_ros.cli.robot_cli import add_executor_arguments, default_steps, make_out
 from btac_ros.cli.robot_life import live, make_controller, robot_config
 from btac_ros.robots.models import label, model
 from btac_ros.robots.variants import training_seed, validation_seed
@@ -157,10 +157,9 @@ def execute(runs, parts, args, bar):
 
 
 def run(args):
-    out = check_out(args.out, 'pretrain')
+    out = make_out(args.out, 'pretrain')
     if out is None:
         return 2
-    out.mkdir(parents=True, exist_ok=True)
     robot = args.robot
     steps = args.steps or default_steps(robot)
     try:

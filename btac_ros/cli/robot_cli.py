@@ -528,21 +528,21 @@ def check_checkpoint(checkpoint, robots, algorithms):
     return None
 
 
-def check_out(out, command):
-    """Return ``out`` as a Path, or print one line and return None if it is not a folder."""
+def make_out(out, command):
+    """Return the folder ``out``, made if new; print one line and return None if it is a file."""
     out = pathlib.Path(out)
     if out.exists() and not out.is_dir():
         print(f'btac {command}: error: argument --out: {out} exists and is not a folder',
               file=sys.stderr)
         return None
+    out.mkdir(parents=True, exist_ok=True)
     return out
 
 
 def run(args):
-    out = check_out(args.out, 'robot')
+    out = make_out(args.out, 'robot')
     if out is None:
         return 2
-    out.mkdir(parents=True, exist_ok=True)
     robots, algorithms = args.robots, args.algorithms
     if algorithms is None and args.checkpoint:
         algorithms = NODE_ARMS

@@ -370,10 +370,9 @@ def plot(folder, rows, robots, algorithms, params, grid, gait_last, seeds):
 
 
 def run(args):
-    out = robot_cli.check_out(args.out, 'sweep')
+    out = robot_cli.make_out(args.out, 'sweep')
     if out is None:
         return 2
-    out.mkdir(parents=True, exist_ok=True)
     base = ROBOT_PROFILES[args.settings]
     robots, algorithms = args.robots, args.algorithms
     seeds = [args.seed + k for k in range(args.runs)]

@@ -46,10 +46,13 @@ def _load(path, mtime):
 def model(robot):
     """Return the :class:`RobotModel` of ``robot``: a name, a robot file path or a model.
 
-    A file is read once per process and again when it changes (ValueError if it is bad).
+    A file is read once per process and again when it changes (ValueError if it is bad);
+    the shipped robots are read once, at import.
     """
     if isinstance(robot, RobotModel):
         return robot
+    if isinstance(robot, str) and robot in _SHIPPED:  # no stat: a gait looks it up each step
+        return _SHIPPED[robot]
     path = robot_file(robot)
     return _load(path, path.stat().st_mtime_ns)
 
@@ -70,5 +73,7 @@ def spec(robot):
     return robot if robot in ROBOTS or isinstance(robot, RobotModel) else str(robot_file(robot))
 
 
+_SHIPPED = {}
 MODELS = {name: model(name) for name in ROBOTS}
 """The shipped robots' models, by name."""
+_SHIPPED.update(MODELS)

@@ -134,7 +134,7 @@ def _numbers(path, key, value, n):
     return tuple(_number(path, key, v, positive=False) for v in value)
 
 
-def read_yaml(path):
+def read_keys(path):
     """Return the mapping of robot file ``path`` (RobotFileError: missing, not YAML, a key)."""
     path = pathlib.Path(path)
     try:
@@ -179,7 +179,7 @@ def load_robot_file(path, warn=None):
         def warn(line):
             print(f'warning: {line}', file=sys.stderr)
     path = pathlib.Path(path).resolve()
-    data = read_yaml(path)
+    data = read_keys(path)
     folder = path.parent
     name = data['name']
     if not isinstance(name, str) or not name.strip():

@@ -69,8 +69,10 @@ learner:
     checkpoint_path: ''
     # steps between checkpoints (0 = only on shutdown) [live]
     checkpoint_interval: 500
-    # a pretrained checkpoint (btac pretrain): temperature of its policy at load, the actor weights divided by it (> 1 explores more, 1 = as learned)
-    pretrained_exploration: 1.0
+    # a pretrained checkpoint (btac pretrain): temperature T0 >= 1 of its policy at load (1 = as learned; higher explores more)
+    pretrained_exploration: 3.0
+    # learning steps over which the temperature falls from T0 to 1 (a half cosine; 0 = T0 for good)
+    pretrained_exploration_steps: 2000
     # a pretrained checkpoint: the policy is worse than chance when the distance over these first steps is below zero (0 = no check)
     transfer_check_steps: 200
     # worse than chance: 'warn' (log, /diagnostics) or 'reset' (also restart the actor from zero)

@@ -1,4 +1,5 @@
 """A pretrained checkpoint in the learner: the transfer check, its reset, a mismatched robot."""
+import dataclasses
 import json
 import subprocess
 
@@ -49,7 +50,7 @@ def test_a_policy_that_walks_backwards_is_reported_and_reset(tmp_path, action):
     path = tmp_path / 'pre.npz'
     theta = write_pretrained(path)['theta']
     cfg = LearnerConfig(checkpoint_path=str(path), transfer_check_steps=10,
-                        on_bad_transfer=action)
+                        on_bad_transfer=action, pretrained_exploration=1.0)
     log = Log()
     loop = LearnerLoop(cfg, send=lambda *a: None, learned=lambda *a: None, log=log)
     walk(loop, [-3 * k for k in range(10)])   # 9 learning steps, all backwards
@@ -61,7 +62,7 @@ def test_a_policy_that_walks_backwards_is_reported_and_reset(tmp_path, action):
     assert len(warnings) == 1 and 'worse than chance' in warnings[0]
     status = loop.status()
     assert status.level == 'WARN' and 'worse than chance' in status.message
-    actor = loop.ctl.agent.state_dict()['theta']
+    actor = loop.ctl.checkpoint()['params']['theta']  # as learned: x the temperature
     if action == 'reset':
         assert loop.ctl.actor_resets == 1 and status.values['actor_resets'] == 1
         # Reset to zero at step 10; the two steps since moved only the visited rows a little.
@@ -119,3 +120,84 @@ def test_a_policy_that_never_moves_is_no_better_than_chance(tmp_path):
     (warning,) = [m for level, m in log.lines if level == 'warning']
     assert 'no progress (0.000 m)' in warning and 'wheel_encoder reach the learner' in warning
     assert loop.status().level == 'WARN' and 'made no progress' in loop.status().message
+
+
+@pytest.mark.parametrize('t0, steps', [(3.0, 2000), (8.0, 7), (1.0, 50)])
+def test_the_temperature_never_goes_below_1_and_falls_to_1(t0, steps):
+    schedule = pretrained.Temperature(t0, steps)
+    temps = np.array([schedule.at(t) for t in range(steps + 20)])
+    assert temps[0] == t0 and np.all(temps >= 1.0) and np.all(np.diff(temps) <= 0)
+    assert np.all(temps[steps:] == 1.0)
+    # A half cosine: halfway at half the steps.
+    assert schedule.at(steps / 2) == pytest.approx(1 + (t0 - 1) / 2)
+    assert pretrained.Temperature(2.5, 0).at(10 ** 6) == 2.5  # 0 steps: T0 for good
+
+
+def test_the_temperature_returns_to_the_policy_as_learned(tmp_path):
+    """With nothing to learn (the wheel never turns: delta = 0), the actor ends as loaded."""
+    path = tmp_path / 'pre.npz'
+    theta = write_pretrained(path)['theta']
+    cfg = LearnerConfig(checkpoint_path=str(path), pretrained_exploration=4.0,
+                        pretrained_exploration_steps=10, transfer_check_steps=0)
+    loop = LearnerLoop(cfg, send=lambda *a: None, learned=lambda *a: None, log=Log())
+    ctl = loop.ctl
+    np.testing.assert_allclose(ctl.agent.state_dict()['theta'], theta / 4.0)
+    temps = []
+    for k in range(16):
+        walk(loop, [0], start=k)
+        temps.append(ctl.temperature)
+        # The checkpoint always holds theta as learned.
+        np.testing.assert_allclose(ctl.checkpoint()['params']['theta'], theta)
+    assert min(temps) >= 1.0 and np.all(np.diff(temps) <= 0) and temps[-1] == 1.0
+    assert ctl.schedule is None and ctl.agent.alpha_pi == cfg.alpha_pi
+    np.testing.assert_allclose(ctl.agent.state_dict()['theta'], theta, rtol=1e-12)
+
+
+def test_a_loaded_checkpoints_first_commands_are_the_policy_at_its_temperature(tmp_path):
+    path = tmp_path / 'pre.npz'
+    theta = write_pretrained(path)['theta']
+
+    def commands(cfg, temperature=None):
+        ctl = LearningController(cfg)
+        if temperature is None:
+            from btac_ros.control.checkpoint import load_checkpoint
+            ctl.restore(load_checkpoint(path, config_hash=cfg.learner_hash(),
+                                        shapes=ctl.param_shapes(), layout=cfg.layout()))
+        else:  # by hand: the policy with theta / T
+            ctl.agent.load_state_dict({**ctl.agent.state_dict(), 'theta': theta / temperature})
+        ctl.learning = False
+        return [ctl.act(0, np.zeros(2))[0].tolist() for _ in range(40)]
+
+    cfg = LearnerConfig(checkpoint_path=str(path), seed=3)
+    loaded = commands(cfg)
+    assert loaded == commands(cfg, cfg.pretrained_exploration)
+    assert loaded != commands(cfg, 1.0)  # the test can tell the temperatures apart
+    hotter = dataclasses.replace(cfg, pretrained_exploration=6.0)
+    assert commands(hotter) == commands(cfg, 6.0)
+
+
+def test_a_restart_during_the_schedule_resumes_it(tmp_path):
+    path = tmp_path / 'pre.npz'
+    write_pretrained(path)
+    own = tmp_path / 'own.npz'
+    cfg = LearnerConfig(checkpoint_path=str(path), pretrained_exploration_steps=20,
+                        transfer_check_steps=0)
+    loop = LearnerLoop(cfg, send=lambda *a: None, learned=lambda *a: None, log=Log())
+    walk(loop, [2 * k for k in range(8)])
+    learned = loop.ctl.checkpoint()['params']['theta']
+    loop.cfg = dataclasses.replace(cfg, checkpoint_path=str(own))
+    assert loop.save()[0]
+    again = LearnerLoop(dataclasses.replace(cfg, checkpoint_path=str(own)), send=lambda *a: None,
+                        learned=lambda *a: None, log=Log())
+    assert again.ctl.pretrained is None and again.ctl.explored == loop.ctl.explored == 7
+    assert again.ctl.temperature == loop.ctl.temperature > 1.0
+    np.testing.assert_allclose(again.ctl.checkpoint()['params']['theta'], learned)
+
+
+def test_bad_temperatures_name_the_field():
+    from btac_ros.control.learner_config import ConfigError
+    for bad in (0.5, 0.0, float('inf'), 'hot'):
+        with pytest.raises(ConfigError, match='pretrained_exploration'):
+            LearnerConfig(pretrained_exploration=bad)
+    with pytest.raises(ConfigError, match='pretrained_exploration_steps'):
+        LearnerConfig(pretrained_exploration_steps=-1)

@@ -74,11 +74,12 @@ def test_the_checkpoint_loads_in_the_learner_node_loop_at_step_zero(reference, t
     assert loop.ctl.step_count == 0 and loop.ctl.transfer is not None
     ckpt = load_checkpoint(out / 'checkpoint.npz', config_hash=cfg.learner_hash(),
                            shapes=loop.ctl.param_shapes())
-    np.testing.assert_array_equal(loop.ctl.agent.state_dict()['theta'],
-                                  ckpt['params']['theta'])  # temperature 1: as learned
+    t0 = cfg.pretrained_exploration
+    assert t0 > 1 and loop.ctl.temperature == t0  # the default schedule starts hot
+    np.testing.assert_allclose(loop.ctl.agent.state_dict()['theta'], ckpt['params']['theta'] / t0)
 
 
-def test_pretrained_exploration_divides_the_actor_weights(reference):
+def test_pretrained_exploration_divides_the_actor_weights_at_load(reference):
     out, _, _ = reference
     path = str(out / 'checkpoint.npz')
     loops = [LearnerLoop(robot_config('a', checkpoint_path=path, pretrained_exploration=t),

@@ -96,6 +96,7 @@ def test_trailing_speed_and_first_crossing():
     (['--algorithms', 'btac,btac'], '--algorithms'),
     (['--settings', 'best'], '--settings'),
     (['--executor', 'dask'], '--executor'),
+    (['--variant-scale', '0'], '--variant-scale'),
 ])
 def test_bad_options_one_line_exit_2(capsys, tmp_path, argv, what):
     with pytest.raises(SystemExit) as exc:
@@ -103,6 +104,14 @@ def test_bad_options_one_line_exit_2(capsys, tmp_path, argv, what):
     assert exc.value.code == 2
     err = capsys.readouterr().err
     assert err.count('\n') == 1 and err.startswith('btac robot: error: ') and what in err
+
+
+@pytest.mark.parametrize('seed', [[], ['--variant-seed', '999']])
+def test_a_variant_scale_without_held_out_variants_is_one_line_exit_2(capsys, tmp_path, seed):
+    assert main(['robot', '--out', str(tmp_path / 'o'), '--variant-scale', '2'] + seed) == 2
+    err = capsys.readouterr().err
+    assert err == 'btac robot: error: --variant-scale 2: needs --variant-seed 1000 or more ' \
+        '(held-out robots only)\n'
 
 
 def test_out_is_a_file_one_line_exit_2(capsys, tmp_path):

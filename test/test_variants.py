@@ -91,3 +91,34 @@ def test_training_and_validation_seeds_never_reach_the_held_out_ones():
         training_seed(VALIDATION - 1)
     with pytest.raises(ValueError, match='held out'):
         validation_seed(HELD_OUT - VALIDATION)
+
+
+def test_a_variant_scale_widens_every_range_around_the_robot_as_built():
+    m = model('a')
+    base = draw_variant(HELD_OUT + 3, m.urdf, 2)
+    assert draw_variant(HELD_OUT + 3, m.urdf, 2, 1.0) == base
+    wide = draw_variant(HELD_OUT + 3, m.urdf, 2, 2.0)
+    assert wide.scale == 2.0 and base.scale == 1.0
+    # Factors f -> f^K (1 stays 1), lag and offsets v -> K v, from the same draws.
+    assert wide.friction == pytest.approx(base.friction ** 2)
+    assert wide.speed == pytest.approx(base.speed ** 2)
+    np.testing.assert_allclose(wide.masses, np.array(base.masses) ** 2)
+    np.testing.assert_allclose(wide.lengths, np.array(base.lengths) ** 2)
+    assert wide.lag == pytest.approx(2 * base.lag)
+    np.testing.assert_allclose(wide.offsets, 2 * np.array(base.offsets))
+    draws = [draw_variant(HELD_OUT + s, m.urdf, 2, 2.0) for s in range(300)]
+    frictions = [v.friction for v in draws]
+    assert 0.25 <= min(frictions) < 0.3 and 2.1 < max(frictions) <= 2.25
+    assert max(abs(o) for v in draws for o in v.offsets) > 0.09
+
+
+def test_a_variant_scale_is_for_held_out_robots_only():
+    m = model('a')
+    for seed in (1, VALIDATION, HELD_OUT - 1):
+        with pytest.raises(ValueError, match='held-out variants'):
+            draw_variant(seed, m.urdf, 2, 2.0)
+    for bad in (0.0, -1.0, float('nan'), True):
+        with pytest.raises(ValueError, match='variant scale must be a number > 0'):
+            draw_variant(HELD_OUT, m.urdf, 2, bad)
+    with CrawlerSim('a', variant=HELD_OUT, variant_scale=0.5) as sim:
+        assert sim.variant.scale == 0.5

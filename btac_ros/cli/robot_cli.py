@@ -30,8 +30,10 @@ executor (``--executor local|ray``) or the number of workers.
 
 ``--variant-seed S`` runs run k on the randomized robot S + k
 (:mod:`btac_ros.robots.variants`; 1000 and up are the held-out ones) and measures the
-hand-written gait on each. ``--checkpoint FILE`` (from ``btac pretrain``) compares, paired by
-seed, 'pretrained' (the learner node's controller loading FILE as the node does,
+hand-written gait on each; ``--variant-scale K`` widens the held-out variants' ranges K times
+(robots out of the training distribution). ``--checkpoint FILE`` (from ``btac pretrain``)
+compares, paired by seed, 'pretrained' (the learner node's controller loading FILE as the node
+does,
 :mod:`btac_ros.cli.robot_life`) with 'scratch' (the same learner from zero): the
 steps to half the gait's speed and the distance over the first and the last 1000 steps.
 
@@ -52,8 +54,9 @@ from btac_ros.core.agents import check_actor_memory, make_agent, make_coder, sta
 from btac_ros.core.settings import PAPER_ROBOT, PAPER_TASK, ROBOT_PROFILES, split_seed
 from btac_ros.cli import executors
 from btac_ros.cli.args import add_no_plot, comma_list, fail, nonnegative_int, \
-    positive_int, robot_list
+    positive_float, positive_int, robot_list
 from btac_ros.robots.models import label, model, ROBOTS
+from btac_ros.robots.variants import check_scale, HELD_OUT
 from btac_ros.robots.wheel import CM_PER_PULSE
 
 DEFAULT_LAYOUT = LearnerConfig().tree_layout  # 'btac' = config/learner.yaml's tree_layout
@@ -107,6 +110,7 @@ class Task(NamedTuple):
     settings: object = PAPER_ROBOT
     variant: int = 0
     checkpoint: str = None
+    variant_scale: float = 1.0
 
 
 def add_arguments(parser):
@@ -132,6 +136,10 @@ def add_arguments(parser):
     parser.add_argument('--variant-seed', type=nonnegative_int, default=None,
                         help='run k on randomized robot S + k (1000 and up: held out); '
                              'default: the robot as built')
+    parser.add_argument('--variant-scale', type=positive_float, default=1.0, metavar='K',
+                        help='with --variant-seed 1000 and up: widen every range of the '
+                             'randomized robots K times, out of the training distribution '
+                             '(1)')
     parser.add_argument('--checkpoint', metavar='FILE', default=None,
                         help="a btac pretrain checkpoint: compare 'pretrained' (from it) "
                              "with 'scratch' (default algorithms then)")
@@ -247,15 +255,16 @@ def run_reference_gait(env, steps):
 _ENVS = {}
 
 
-def _env(robot, variant=0):
+def _env(robot, variant=0, scale=1.0):
     """Return this process's environment for ``robot`` (one physics client, reused)."""
     env = _ENVS.get(robot)
-    if env is not None and env.sim.variant.seed != variant:
+    if env is not None and (env.sim.variant.seed, env.sim.variant.scale) != (variant, scale):
         env.close()
         env = None
     if env is None:
         from btac_ros.robots.envs import CrawlerEnv
-        env = _ENVS[robot] = CrawlerEnv(robot, max_episode_steps=10 ** 9, variant=variant)
+        env = _ENVS[robot] = CrawlerEnv(robot, max_episode_steps=10 ** 9, variant=variant,
+                                        variant_scale=scale)
     return env
 
 
@@ -267,8 +276,8 @@ def run_task(task):
                  for k in ('gamma', 'alpha_v', 'alpha_pi', 'lambda_v', 'lambda_pi')}
         checkpoint = task.checkpoint if task.algorithm == 'pretrained' else None
         ctl = make_controller(task.robot, task.seed, checkpoint=checkpoint, **rates)
-        return live(ctl, task.robot, task.variant, task.seed, task.steps)
-    env = _env(task.robot, task.variant)
+        return live(ctl, task.robot, task.variant, task.seed, task.steps, task.variant_scale)
+    env = _env(task.robot, task.variant, task.variant_scale)
     if task.algorithm == 'gait':
         return run_reference_gait(env, task.steps)
     return run_learner(env, task.algorithm, task.seed, task.steps, task.settings)
@@ -283,7 +292,7 @@ def task_cost(task):
 
 
 def make_tasks(robots, algorithms, seeds, steps, settings=PAPER_ROBOT, variant_seed=None,
-               checkpoint=None):
+               checkpoint=None, variant_scale=1.0):
     """Return the tasks of a sweep (the gait references first), longest first.
 
     ``steps``: {robot: steps}. With ``variant_seed`` S, seed k-th runs on variant S + k, and
@@ -296,15 +305,16 @@ def make_tasks(robots, algorithms, seeds, steps, settings=PAPER_ROBOT, variant_s
     if variant_seed is None:
         tasks = [Task(r, 'gait', 0, steps[r]) for r in gaits]
     else:
-        tasks = [Task(r, 'gait', s, steps[r], variant=variants[s]) for s in seeds
-                 for r in gaits]
-    tasks += [Task(r, a, s, steps[r], settings, variants[s], checkpoint) for s in seeds
+        tasks = [Task(r, 'gait', s, steps[r], variant=variants[s], variant_scale=variant_scale)
+                 for s in seeds for r in gaits]
+    tasks += [Task(r, a, s, steps[r], settings, variants[s], checkpoint, variant_scale)
+              for s in seeds
               for r in robots for a in algorithms]
     return sorted(tasks, key=task_cost, reverse=True)
 
 
 def run_sweep(robots, algorithms, seeds, steps, jobs=1, executor='local', address=None,
-              settings=PAPER_ROBOT, variant_seed=None, checkpoint=None):
+              settings=PAPER_ROBOT, variant_seed=None, checkpoint=None, variant_scale=1.0):
     """Run every task; return {(robot, algorithm, seed, steps): curve}.
 
     ``steps``: an int or {robot: steps}. Tasks start longest first, so the workers finish
@@ -312,7 +322,8 @@ def run_sweep(robots, algorithms, seeds, steps, jobs=1, executor='local', addres
     """
     if not isinstance(steps, dict):
         steps = dict.fromkeys(robots, steps)
-    tasks = make_tasks(robots, algorithms, seeds, steps, settings, variant_seed, checkpoint)
+    tasks = make_tasks(robots, algorithms, seeds, steps, settings, variant_seed, checkpoint,
+                       variant_scale)
     return {task[:4]: curve for task, curve in executors.run(run_task, tasks, executor, jobs,
                                                               address)}
 
@@ -528,6 +539,18 @@ def check_checkpoint(checkpoint, robots, algorithms):
     return None
 
 
+def check_variant_scale(args):
+    """Return a one-line error if ``--variant-scale`` is set without held-out variants."""
+    if args.variant_scale == 1:
+        return None
+    try:
+        check_scale(args.variant_scale, -1 if args.variant_seed is None else args.variant_seed)
+    except ValueError:
+        return (f'--variant-scale {args.variant_scale:g}: needs --variant-seed {HELD_OUT} or '
+                'more (held-out robots only)')
+    return None
+
+
 def make_out(out, command):
     """Return the folder ``out``, made if new; print one line and return None if it is a file."""
     out = pathlib.Path(out)
@@ -552,13 +575,14 @@ def run(args):
     steps = {r: args.steps or default_steps(r) for r in robots}
     settings = ROBOT_PROFILES[args.settings]
     message = check_learners(robots, algorithms, steps) or check_checkpoint(
-        args.checkpoint, robots, algorithms)
+        args.checkpoint, robots, algorithms) or check_variant_scale(args)
     if message:
         return fail('robot', message)
     start = time.perf_counter()
     try:
         results = run_sweep(robots, algorithms, seeds, steps, args.jobs, args.executor,
-                            args.address, settings, args.variant_seed, args.checkpoint)
+                            args.address, settings, args.variant_seed, args.checkpoint,
+                            args.variant_scale)
     except executors.ExecutorError as exc:
         return fail('robot', exc)
     wall = time.perf_counter() - start

@@ -62,16 +62,18 @@ def checkpoint_problem(path, robot, **overrides):
     return None
 
 
-def live(ctl, robot, variant, seed, steps):
+def live(ctl, robot, variant, seed, steps, variant_scale=1.0):
     """Run ``ctl`` for ``steps`` steps on ``variant`` of ``robot``; return the wheel's curve.
 
+    ``variant_scale``: a held-out variant's ranges widened that many times.
     The robot starts at rest at a pose drawn from ``seed``; the first step is a fresh
     transition. Returns the cumulative wheel pulses after each step, int64[steps] (every
     step's motion counts, also one that carried no reward).
     """
     from btac_ros.robots.crawler import CrawlerSim
     out = np.empty(steps, dtype=np.int64)
-    with CrawlerSim(robot, variant=variant, seed=life_seeds(seed)[0]) as sim:
+    with CrawlerSim(robot, variant=variant, seed=life_seeds(seed)[0],
+                    variant_scale=variant_scale) as sim:
         ctl.interrupt()
         count0 = sim.encoder_count()
         command, _, _ = ctl.act(count0, sim.joint_positions())

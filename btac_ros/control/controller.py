@@ -26,6 +26,7 @@ import json
 import numpy as np
 
 from btac_ros.control import pretrained
+from btac_ros.control.policy_watch import PolicyWatch
 from btac_ros.control.progress import make_progress, reward_of
 from btac_ros.control.safety import SafetyFilter
 from btac_ros.core.agents import make_agent, make_coder, state_point
@@ -61,6 +62,10 @@ class LearningController:
         self.pretrained = None  # the btac pretrain record of a loaded pretrained checkpoint
         self.transfer = None  # its TransferCheck, while it runs
         self.actor_resets = 0
+        self.temperature = 1.0  # the policy's temperature (pretrained.Temperature)
+        self.schedule = None  # a loaded pretrained policy's Temperature, until it reaches 1
+        self.explored = 0  # learning steps since the pretrained load
+        self.watch = PolicyWatch()
 
     # -- learning switch -----------------------------------------------------------------
     @property
@@ -153,9 +158,15 @@ class LearningController:
             action = self.agent.step_trusted(float(reward), idx, val)
             self.step_count += 1
             self.distance_units += units
+            if self.schedule is not None and self.agent.learning:
+                self._explore(self.explored + 1)
+            self.watch.add(self.agent.policy, (idx, val), action, units, self.temperature,
+                           self.step_count)
             if self.transfer is not None and self.transfer.add(units) in pretrained.FAILED \
                     and self.cfg.on_bad_transfer == 'reset':
                 pretrained.reset_actor(self.agent)
+                self.schedule = None  # the actor starts from zero: no policy to temper
+                self._set_temperature(1.0)
                 self.actor_resets += 1
                 self.in_transition = False  # the reset ended the agent's transition
         else:
@@ -175,7 +186,7 @@ class LearningController:
     def apply_live(self, cfg):
         """Take the live settings of ``cfg`` (rates, step limit) from the next step on."""
         agent = self.agent
-        agent.alpha_pi = cfg.alpha_pi
+        agent.alpha_pi = cfg.alpha_pi / self.temperature
         agent.lambda_pi = cfg.lambda_pi
         agent.critic.alpha_v = cfg.alpha_v
         agent.critic.lambda_v = cfg.lambda_v
@@ -198,6 +209,27 @@ class LearningController:
         """Return the distance travelled since the start, from the progress measure (m)."""
         return self.distance_units * self.progress.metres_per_unit
 
+    # -- temperature (a pretrained policy on a new robot) ------------------------------
+    def _set_temperature(self, temperature):
+        """Sample the policy at ``temperature`` T from the next step on (not in the paper).
+
+        f_j = sigmoid(theta_j . x / T) (eq. 8 at temperature T): the actor holds theta / T and
+        steps with alpha_pi / T, so sec. 3.3 step (6) changes theta, the policy as learned, by
+        alpha_pi delta e_pi with e_pi = (y_j - f_j) x of the tempered policy. Departure: the
+        gradient of ln pi_T is e_pi / T; the step without the 1 / T learned more on the
+        validation variants (docs/pretraining.md).
+        """
+        pretrained.actor_weights(self.agent)[...] *= self.temperature / temperature
+        self.temperature = temperature
+        self.agent.alpha_pi = self.cfg.alpha_pi / temperature
+
+    def _explore(self, t):
+        """Set the temperature of learning step ``t`` after the load; drop a finished schedule."""
+        self.explored = t
+        self._set_temperature(self.schedule.at(t))
+        if self.schedule.steps and t >= self.schedule.steps:
+            self.schedule = None  # T = 1 from here on: the policy as learned
+
     # -- checkpoints ---------------------------------------------------------------------
     def param_shapes(self):
         """Return {name: shape} of the learned parameters (None: a length that grows)."""
@@ -205,23 +237,33 @@ class LearningController:
 
     def checkpoint(self):
         """Return the keyword arguments of ``save_checkpoint`` for the current state."""
-        return {'params': self.agent.state_dict(), 'step': self.step_count,
-                'rng_state': self.rng.bit_generator.state,
-                'config_hash': self.cfg.learner_hash(),
-                'extra': {'distance_units': np.float64(self.distance_units),
-                          pretrained.LAYOUT: json.dumps(self.cfg.layout())}}
+        extra = {'distance_units': np.float64(self.distance_units),
+                 pretrained.LAYOUT: json.dumps(self.cfg.layout())}
+        if self.schedule is not None:
+            extra[pretrained.EXPLORED] = np.int64(self.explored)
+        # theta as learned (the actor holds theta / T): a restart resumes the schedule.
+        return {'params': pretrained.learned_weights(self.agent.state_dict(), self.temperature),
+                'step': self.step_count, 'rng_state': self.rng.bit_generator.state,
+                'config_hash': self.cfg.learner_hash(), 'extra': extra}
 
     def restore(self, ckpt):
         """Load a checkpoint dict from ``load_checkpoint``; the next step starts fresh.
 
-        A pretrained checkpoint (:mod:`btac_ros.control.pretrained`) takes
-        ``pretrained_exploration`` and starts the transfer check; its generator state is not
-        restored (this learner's ``seed`` drives the sampling).
+        A pretrained checkpoint (:mod:`btac_ros.control.pretrained`) starts the temperature
+        schedule (``pretrained_exploration``, ``pretrained_exploration_steps``) and the transfer
+        check; its generator state is not restored (this learner's ``seed`` drives the
+        sampling). The learner's own checkpoint taken during the schedule resumes it.
         """
         self.agent.load_state_dict(ckpt['params'])
+        self.temperature = 1.0
+        self.schedule = None
         self.pretrained = pretrained.pretrained_info(ckpt['extra'])
+        explored = 0 if self.pretrained is not None else ckpt['extra'].get(pretrained.EXPLORED)
+        if explored is not None:
+            self.schedule = pretrained.Temperature(self.cfg.pretrained_exploration,
+                                                   self.cfg.pretrained_exploration_steps)
+            self._explore(int(explored))
         if self.pretrained is not None:
-            pretrained.scale_actor(self.agent, self.cfg.pretrained_exploration)
             if self.cfg.transfer_check_steps:
                 self.transfer = pretrained.TransferCheck(self.cfg.transfer_check_steps)
         else:

@@ -125,10 +125,12 @@ class LearnerConfig:
     checkpoint_path: str = setting('', "checkpoint file (.npz); '' = no checkpoints")
     checkpoint_interval: int = setting(500, 'steps between checkpoints (0 = only on '
                                             'shutdown)', live=True)
-    pretrained_exploration: float = setting(1.0, 'a pretrained checkpoint (btac pretrain): '
-                                                 'temperature of its policy at load, the '
-                                                 'actor weights divided by it (> 1 explores '
-                                                 'more, 1 = as learned)')
+    pretrained_exploration: float = setting(3.0, 'a pretrained checkpoint (btac pretrain): '
+                                                 'temperature T0 >= 1 of its policy at load '
+                                                 '(1 = as learned; higher explores more)')
+    pretrained_exploration_steps: int = setting(2000, 'learning steps over which the '
+                                                      'temperature falls from T0 to 1 (a half '
+                                                      'cosine; 0 = T0 for good)')
     transfer_check_steps: int = setting(200, 'a pretrained checkpoint: the policy is worse '
                                              'than chance when the distance over these first '
                                              'steps is below zero (0 = no check)')
@@ -173,11 +175,14 @@ class LearnerConfig:
         _choice(self, 'progress_axis', progress.AXES)
         _choice(self, 'on_bad_transfer', ON_BAD_TRANSFER)
         _int(self, 'transfer_check_steps', 0)
+        _int(self, 'pretrained_exploration_steps', 0)
+        check(is_finite_number(self.pretrained_exploration) and self.pretrained_exploration >= 1,
+              'pretrained_exploration', 'must be a finite number >= 1 (a temperature; 1 = the '
+              f'policy as learned), got {self.pretrained_exploration!r}')
         check(isinstance(self.progress_topic, str), 'progress_topic', 'must be a string')
         _positive(self, 'control_period', 'alpha_v', 'alpha_pi', 'wheel_diameter',
                   'stale_timeout', 'resend_timeout', 'angle_tolerance', 'max_actor_mb',
-                  'progress_unit', 'progress_max_jump', 'progress_reposition',
-                  'pretrained_exploration')
+                  'progress_unit', 'progress_max_jump', 'progress_reposition')
         for name in ('gamma', 'lambda_v', 'lambda_pi'):
             _rate(self, name)
         _int(self, 'pulses_per_rev', 1)

@@ -122,8 +122,10 @@ class LearnerLoop:
         note = f' (it was saved with {differ}; the parameters given now apply)' if differ else ''
         info = self.ctl.pretrained
         if info is not None:
+            steps = self.cfg.pretrained_exploration_steps
             return (f'pretrained policy from {path} ({info.get("summary", "btac pretrain")}), '
-                    f'exploration temperature {self.cfg.pretrained_exploration:g}')
+                    f'temperature {self.ctl.temperature:g}'
+                    + (f', back to 1 over {steps} learning steps' if steps else ' for good'))
         return f'resumed from {path} at step {self.ctl.step_count}{note}'
 
     def save(self):
@@ -404,9 +406,13 @@ class LearnerLoop:
         transfer_verdict = ctl.transfer.verdict if ctl.transfer is not None else None
         if self.person is not None:
             self.counters.add('human_steps')
+        exploring = ctl.schedule is not None
         command, reward, _ = ctl.act(reading, angles, self.person)
         if ctl.transfer is not None and ctl.transfer.verdict != transfer_verdict:
             self._transfer_verdict(ctl.transfer)
+        if exploring and ctl.schedule is None and not ctl.actor_resets:
+            self.log.info(f'temperature back to 1 after {ctl.explored} learning steps: the '
+                          'pretrained policy as learned from here on')
         problem = ctl.progress.problem
         if problem in progress.NOT_BAD:
             self.counters.add(problem)
@@ -538,7 +544,7 @@ class LearnerLoop:
                   'fresh_transitions': self.ctl.fresh_starts,
                   'limited_commands': self.ctl.safety.limited,
                   'periods_stepped': self.period.done_periods,
-                  **self._transfer_values(),
+                  **self._transfer_values(), **self._watch_values(),
                   'missed_periods': self.period.missed,
                   **{f'interval_{k}_ms': '' if recent[k] is None else f'{recent[k]:.2f}'
                      for k in ('p50', 'p99', 'max')},
@@ -555,6 +561,26 @@ class LearnerLoop:
         return {'transfer': check.verdict or f'checking ({check.done}/{check.steps})',
                 'actor_resets': self.ctl.actor_resets}
 
+    def _watch_values(self):
+        """Return the temperature and the last window's progress, entropy and change."""
+        values = {'temperature': f'{self.ctl.temperature:.3f}'}
+        last = self.ctl.watch.last
+        if last is not None:
+            values.update({
+                f'distance_{self.ctl.watch.window}_steps_m':
+                    f'{last.units * self.ctl.progress.metres_per_unit:.4f}',
+                'policy_entropy_nats': f'{last.entropy:.3f}',
+                'policy_change_nats': f'{last.change:.5f}',
+                'policy_changing': 'yes' if last.changing else 'no'})
+        return values
+
+    def progress_windows(self):
+        """Return every closed window of the run (step, distance_m, temperature, nats)."""
+        metres = self.ctl.progress.metres_per_unit
+        return [{'step': w.step, 'distance_m': w.units * metres, 'temperature': w.temperature,
+                 'entropy_nats': w.entropy, 'change_nats': w.change, 'changing': w.changing}
+                for w in self.ctl.watch.windows]
+
     def _bad_transfer(self):
         check = self.ctl.transfer
         return check is not None and check.verdict in pretrained.FAILED
@@ -567,6 +593,7 @@ class LearnerLoop:
                             'missed': self.period.missed, 'restarts': self.period.restarts},
                 'parameters_finite': bool(self.ctl.parameters_finite()),
                 'fresh_transitions': self.ctl.fresh_starts, **self._transfer_values(),
+                'temperature': self.ctl.temperature, 'windows': self.progress_windows(),
                 'counters': dict(self.counters)}
 
     def waiting(self, command_subscriptions):

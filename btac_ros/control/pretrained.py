@@ -3,8 +3,9 @@
 ``btac pretrain`` writes an ordinary learner checkpoint (:mod:`btac_ros.control.checkpoint`)
 at step 0 with ``extra/pretrained`` (JSON: how it was made). A learner that loads one
 
-* divides the actor weights by ``pretrained_exploration`` (a temperature: every node's
-  preference theta . x shrinks, so the policy explores more), once, at load;
+* samples its policy at a temperature T(t) >= 1 (:class:`Temperature`): ``pretrained_exploration``
+  at load, back to 1 (the policy as learned) after ``pretrained_exploration_steps`` learning
+  steps, so the robot explores, and keeps learning, where the policy is unsure of itself;
 * keeps its own ``seed`` for the sampling (the pretraining's generator state is not
   restored);
 * watches the distance over its first ``transfer_check_steps`` steps: below zero, the policy
@@ -16,7 +17,9 @@ at step 0 with ``extra/pretrained`` (JSON: how it was made). A learner that load
 
 Not in the paper (sec. 5 learns every robot from scratch).
 """
+from dataclasses import dataclass
 import json
+import math
 
 import numpy as np
 
@@ -24,6 +27,8 @@ PRETRAINED = 'pretrained'
 """Key of the ``extra/`` entry that marks a checkpoint written by ``btac pretrain``."""
 LAYOUT = 'layout'
 """Key of the ``extra/`` entry with the learner layout (JSON) a checkpoint was made for."""
+EXPLORED = 'explored'
+"""Key of the ``extra/`` entry with the learning steps since a pretrained load (its schedule)."""
 OK, BAD, NO_PROGRESS = 'ok', 'worse than chance', 'no progress'
 FAILED = (BAD, NO_PROGRESS)
 """The verdicts of a transfer that did not beat chance (``on_bad_transfer`` applies)."""
@@ -35,11 +40,36 @@ def pretrained_info(extra):
     return None if value is None else json.loads(str(value))
 
 
-def scale_actor(agent, temperature):
-    """Divide the actor weights theta by ``temperature`` (the policy's temperature at load)."""
-    state = agent.state_dict()
-    state['theta'] = state['theta'] / float(temperature)
-    agent.load_state_dict(state)
+@dataclass(frozen=True)
+class Temperature:
+    """The temperature T(t) of a loaded pretrained policy, t learning steps after the load.
+
+    T(t) = 1 + (T0 - 1) (1 + cos(pi t / N)) / 2 for t < N, and 1 from t = N on: T0 =
+    ``start`` at load, falling smoothly to the policy as learned at N = ``steps``, never below
+    1. ``steps`` = 0 keeps T0 for good.
+    """
+
+    start: float
+    steps: int
+
+    def at(self, t: int) -> float:
+        """Return T(t) (>= 1)."""
+        if self.steps == 0:
+            return float(self.start)
+        if t >= self.steps:
+            return 1.0
+        return 1.0 + (self.start - 1.0) * 0.5 * (1.0 + math.cos(math.pi * t / self.steps))
+
+
+def actor_weights(agent) -> np.ndarray:
+    """Return the actor's weight array theta itself (dense, or a node store's slots)."""
+    store = getattr(agent.policy, 'store', None)
+    return agent.policy.theta if store is None else store.theta
+
+
+def learned_weights(state: dict, temperature: float) -> dict:
+    """Return ``state`` with theta as learned: the actor at ``temperature`` T holds theta / T."""
+    return {**state, 'theta': state['theta'] * float(temperature)}
 
 
 def reset_actor(agent):

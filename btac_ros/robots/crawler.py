@@ -97,11 +97,13 @@ class CrawlerSim:
         Randomized robot (:mod:`btac_ros.robots.variants`): 0 is the robot as built; any other
         seed scales friction, masses, servo speed and lengths, adds a servo lag and joint
         offsets.
+    variant_scale : float
+        K != 1 widens every range of a held-out variant K times (out of distribution).
 
     """
 
     def __init__(self, robot='a', *, control_period=0.2, physics_hz=None, servo=None, seed=0,
-                 gui=False, urdf_path=None, variant=0):
+                 gui=False, urdf_path=None, variant=0, variant_scale=1.0):
         self.robot = check_robot(robot)
         self.model = model(robot)
         if physics_hz is None:
@@ -123,7 +125,7 @@ class CrawlerSim:
         path = pathlib.Path(urdf_path) if urdf_path is not None else default_urdf(robot)
         if not path.is_file():
             raise FileNotFoundError(f'URDF file not found: {path}')
-        self.variant = draw_variant(variant, path, servo.n_joints)
+        self.variant = draw_variant(variant, path, servo.n_joints, variant_scale)
         if self.variant.speed != 1.0:
             servo = dataclasses.replace(servo, max_speed=servo.max_speed * self.variant.speed)
         self.control_period = float(control_period)

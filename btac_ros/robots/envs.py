@@ -41,7 +41,8 @@ class CrawlerEnv(gym.Env):
                         more than 3 positions does not finish inside one step (hidden
                         state). PyBullet rigid-body contact with Coulomb friction.
                         ``variant`` > 0: a randomized robot (friction, masses, servo speed
-                        and lag, lengths, joint offsets; :mod:`btac_ros.robots.variants`).
+                        and lag, lengths, joint offsets; :mod:`btac_ros.robots.variants`);
+                        ``variant_scale`` K widens a held-out variant's ranges K times.
     Start               Every joint at an index drawn uniformly from 0..P-1 (``np_random``;
                         ``options={'start_index': (i1, ..., iN)}`` fixes them), the robot
                         at rest on the floor at the origin.
@@ -57,7 +58,8 @@ class CrawlerEnv(gym.Env):
     def __init__(self, robot: Any = 'a', *, obs: str = 'index', action: str = 'discrete',
                  measured: bool = False, max_episode_steps: int = 3000,
                  servo: Optional[ServoConfig] = None, render_mode: Optional[str] = None,
-                 urdf_path: Any = None, variant: int = 0) -> None:
+                 urdf_path: Any = None, variant: int = 0,
+                 variant_scale: float = 1.0) -> None:
         check_modes(obs, action)
         if render_mode not in (None, 'human'):
             raise ValueError(f"render_mode must be None or 'human', got {render_mode!r}")
@@ -65,7 +67,7 @@ class CrawlerEnv(gym.Env):
             raise ValueError(f'max_episode_steps must be an int >= 1, got {max_episode_steps!r}')
         self.render_mode = render_mode
         self.sim = CrawlerSim(robot, servo=servo, gui=render_mode == 'human',
-                              urdf_path=urdf_path, variant=variant)
+                              urdf_path=urdf_path, variant=variant, variant_scale=variant_scale)
         self.robot = robot
         self.obs_mode = obs
         self.action_mode = action

@@ -15,6 +15,11 @@ joint offsets       +-0.05 rad per servo joint: the horn sits off by that angle,
                     turns to target + offset and the servo reports the angle - offset
 ==================  =========================================================================
 
+``scale`` K (held-out seeds only: out-of-distribution robots) widens every range K times
+around the robot as built: a drawn factor f becomes f^K (friction [0.25, 2.25] at K = 2), a
+drawn lag or offset v becomes K v. The draws themselves do not change, so K = 1 is the
+ordinary variant.
+
 Seeds :data:`HELD_OUT` (1000) and up are held out for measurement: no tuning, no
 pretraining and no choice may read them. :func:`training_seed` and :func:`validation_seed`
 are the only ways ``btac pretrain`` gets a variant, and both refuse a held-out seed.
@@ -30,6 +35,8 @@ VALIDATION = 500
 """Variant seeds VALIDATION..HELD_OUT-1 are for validation runs, 1..VALIDATION-1 for training."""
 RANGES = {'friction': (0.5, 1.5), 'mass': (0.7, 1.3), 'speed': (0.6, 1.2), 'lag': (0.0, 0.04),
           'length': (0.9, 1.1), 'offset': (-0.05, 0.05)}
+FACTORS = ('friction', 'mass', 'speed', 'length')
+"""The ranges of factors (1 = as built); the others add to the robot as built (0)."""
 
 
 @dataclass(frozen=True)
@@ -37,6 +44,7 @@ class Variant:
     """One drawn robot: factors per link (URDF order) and per servo joint; 1 and 0 = as built."""
 
     seed: int = 0
+    scale: float = 1.0
     friction: float = 1.0
     masses: tuple = ()
     speed: float = 1.0
@@ -55,11 +63,15 @@ def link_names(urdf_path):
     return tuple(link.get('name') for link in ET.parse(urdf_path).getroot().iter('link'))
 
 
-def draw_variant(seed, urdf_path, n_joints):
-    """Return the :class:`Variant` of ``seed`` (0: the robot as shipped) for a robot's URDF."""
+def draw_variant(seed, urdf_path, n_joints, scale=1.0):
+    """Return the :class:`Variant` of ``seed`` (0: the robot as shipped) for a robot's URDF.
+
+    ``scale`` K != 1 widens every range K times (module doc); held-out seeds only.
+    """
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f'variant must be an integer >= 0, got {seed!r}')
     seed = int(seed)
+    check_scale(scale, seed)
     if seed == 0:
         return Variant()
     n_links = len(link_names(urdf_path))
@@ -68,9 +80,10 @@ def draw_variant(seed, urdf_path, n_joints):
     def draw(name, size=None):
         low, high = RANGES[name]
         values = rng.uniform(low, high, size)
+        values = values ** scale if name in FACTORS else values * scale
         return float(values) if size is None else tuple(float(v) for v in values)
 
-    return Variant(seed, friction=draw('friction'), masses=draw('mass', n_links),
+    return Variant(seed, float(scale), friction=draw('friction'), masses=draw('mass', n_links),
                    speed=draw('speed'), lag=draw('lag'), lengths=draw('length', n_links),
                    offsets=draw('offset', n_joints))
 
@@ -110,6 +123,16 @@ def variant_urdf(urdf_path, variant):
         if origin is not None:
             _scale_xyz(origin, length)
     return ET.tostring(root, encoding='unicode')
+
+
+def check_scale(scale, seed=HELD_OUT):
+    """Raise ValueError unless ``scale`` is a number > 0, and 1 for a seed that is not held out."""
+    if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not scale > 0 \
+            or not np.isfinite(scale):
+        raise ValueError(f'variant scale must be a number > 0, got {scale!r}')
+    if scale != 1 and seed < HELD_OUT:
+        raise ValueError(f'variant scale {scale:g} is for held-out variants ({HELD_OUT} and up) '
+                         f'only, not variant {seed}')
 
 
 def training_seed(k):

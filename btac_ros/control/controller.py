@@ -65,7 +65,7 @@ class LearningController:
         self.temperature = 1.0  # the policy's temperature (pretrained.Temperature)
         self.schedule = None  # a loaded pretrained policy's Temperature, until it reaches 1
         self.explored = 0  # learning steps since the pretrained load
-        self.watch = PolicyWatch()
+        self.watch = PolicyWatch(seed=cfg.seed)
 
     # -- learning switch -----------------------------------------------------------------
     @property
@@ -160,7 +160,7 @@ class LearningController:
             self.distance_units += units
             if self.schedule is not None and self.agent.learning:
                 self._explore(self.explored + 1)
-            self.watch.add(self.agent.policy, (idx, val), action, units, self.temperature,
+            self.watch.add(self.agent.policy, (idx, val), units, self.temperature,
                            self.step_count)
             if self.transfer is not None and self.transfer.add(units) in pretrained.FAILED \
                     and self.cfg.on_bad_transfer == 'reset':

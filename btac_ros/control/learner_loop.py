@@ -570,8 +570,8 @@ class LearnerLoop:
                 f'distance_{self.ctl.watch.window}_steps_m':
                     f'{last.units * self.ctl.progress.metres_per_unit:.4f}',
                 'policy_entropy_nats': f'{last.entropy:.3f}',
-                'policy_change_nats': f'{last.change:.5f}',
-                'policy_changing': 'yes' if last.changing else 'no'})
+                'policy_change_nats': '' if last.change is None else f'{last.change:.5f}',
+                'policy_changing': {True: 'yes', False: 'no', None: ''}[last.changing]})
         return values
 
     def progress_windows(self):

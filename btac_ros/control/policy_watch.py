@@ -5,21 +5,27 @@ Every ``window`` (200) learning steps, :class:`PolicyWatch` closes one :class:`W
 * ``units``: the progress over the window (pulses or pose units; the loop reports metres);
 * ``temperature``: the policy's temperature at the window's end (1 = as learned;
   :class:`btac_ros.control.pretrained.Temperature`);
-* ``entropy``: the mean of -ln pi(a_t|s_t) over the window's sampled actions, an unbiased
-  estimate of the policy's entropy at the states it visits (nats; 0 = deterministic);
-* ``change``: the mean of ln pi_t(a_t|s_t) - ln pi_end(a_t|s_t) over the same steps, with
-  pi_end the policy at the window's end: an estimate of KL(pi_t || pi_end), how far the
-  policy moved during the window (nats). Below :data:`CHANGING` the policy has stopped
-  changing: on a robot it no longer learns.
+* ``entropy`` and ``change`` from probes: at each window's end, up to :data:`PROBES` of its
+  states s_i (evenly spaced) get a fresh action a_i ~ pi_end(.|s_i), drawn from the watch's
+  own generator and never executed or learned from. ``entropy`` is the mean of
+  -ln pi_end(a_i|s_i), an unbiased estimate of the policy's entropy where it goes (nats; 0 =
+  deterministic). ``change``, at the next window's end, is the mean of ln pi_end(a_i|s_i) -
+  ln pi_next(a_i|s_i): an unbiased estimate of the mean KL(pi_end || pi_next) over the probe
+  states, how far the policy moved during the window (nats; None in the first window). The
+  actions the learner took would not do: learning raised their probabilities, which biases
+  such an estimate below zero. Below :data:`CHANGING` the policy has stopped changing: on a
+  robot it no longer learns.
 
 Not in the paper: a report for /diagnostics and the run summary (docs/pretraining.md).
 """
-from typing import NamedTuple
+from typing import NamedTuple, Optional
 
 import numpy as np
 
 WINDOW = 200
 """Learning steps per window (the transfer check's 200 as well)."""
+PROBES = 50
+"""States per window whose fresh actions estimate the entropy and the change."""
 CHANGING = 1e-3
 """Nats per window: a smaller estimated KL(pi_t || pi_end) is a policy that stopped changing."""
 
@@ -31,41 +37,51 @@ class Window(NamedTuple):
     units: float
     temperature: float
     entropy: float
-    change: float
+    change: Optional[float]
 
     @property
-    def changing(self) -> bool:
-        """Return True when the policy still moved by at least :data:`CHANGING` nats."""
-        return self.change >= CHANGING
+    def changing(self) -> Optional[bool]:
+        """Return True when the policy moved by at least :data:`CHANGING` nats (None: unknown)."""
+        return None if self.change is None else self.change >= CHANGING
 
 
 class PolicyWatch:
     """The windows of one learner: ``add`` after every learning step."""
 
-    def __init__(self, window: int = WINDOW):
+    def __init__(self, window: int = WINDOW, probes: int = PROBES, seed: int = 0):
         self.window = int(window)
+        self.probes = int(probes)
         self.windows: list = []
-        self._pairs: list = []  # (x, a_t, ln pi_t(a_t|s_t)) of the open window
+        self._states: list = []  # the open window's features x
         self._units = 0
+        self._probes: list = []  # (x, a, ln pi_end(a|x)) of the last closed window
+        self._rng = np.random.default_rng(seed)  # the probes' own: the learner's stays as is
 
     @property
     def last(self):
         """Return the last closed :class:`Window`, or None before the first."""
         return self.windows[-1] if self.windows else None
 
-    def add(self, policy, x, action: int, units, temperature: float, step: int):
-        """Count one learning step: ``action`` just sampled from ``policy`` at features ``x``.
+    def add(self, policy, x, units, temperature: float, step: int):
+        """Count one learning step that reached features ``x`` with ``units`` of progress.
 
-        Returns the :class:`Window` it closes, or None.
+        ``policy``: the actor as it is now (its ``sample_sparse`` and ``log_prob``). Returns
+        the :class:`Window` it closes, or None.
         """
-        self._pairs.append((x, action, policy.log_prob(x, action)))
+        self._states.append(x)
         self._units += units
-        if len(self._pairs) < self.window:
+        if len(self._states) < self.window:
             return None
-        then = np.array([lp for _, _, lp in self._pairs])
-        now = np.array([policy.log_prob(x, a) for x, a, _ in self._pairs])
-        closed = Window(int(step), self._units, float(temperature), float(-then.mean()),
-                        float((then - now).mean()))
+        change = None
+        if self._probes:
+            change = float(np.mean([lp - policy.log_prob(px, a) for px, a, lp in self._probes]))
+        every = max(1, len(self._states) // self.probes)
+        self._probes = []
+        for px in self._states[every - 1::every][:self.probes]:
+            a = int(policy.sample_sparse(*px, self._rng)[0])
+            self._probes.append((px, a, policy.log_prob(px, a)))
+        entropy = -float(np.mean([lp for _, _, lp in self._probes]))
+        closed = Window(int(step), self._units, float(temperature), entropy, change)
         self.windows.append(closed)
-        self._pairs, self._units = [], 0
+        self._states, self._units = [], 0
         return closed

@@ -5,8 +5,9 @@ defaults (docs/pretraining.md). For one robot and its ``btac pretrain`` checkpoi
 schedule T0:N (T0 at load, back to 1 over N learning steps along a half cosine; N = 0: T0 for
 good) runs on validation variants (seeds 500-999, never the held-out ones), paired by seed
 with the same learner from scratch. ``T0:N:P`` also sets the actor's step size to
-alpha_pi / T^P (the learner uses P = 1; P = 2 is the exact gradient of the tempered policy,
-P = 0 the step of the policy as learned). Prints one row per schedule: steps to half the gait
+alpha_pi / T^P on the actor's theta / T (the learner uses P = 1: theta moves as at T = 1;
+P = 2 is the exact gradient step of the tempered policy, P = 0 moves theta T times as far).
+Prints one row per schedule: steps to half the gait
 (median, / scratch), first and last 1000 steps, the seeds where the last 1000 beat scratch
 and where they beat 1.1 x the arm's own first 1000 (of those whose first 1000 is below the
 variant's gait).

@@ -9,11 +9,10 @@ Every ``window`` (200) learning steps, :class:`PolicyWatch` closes one :class:`W
   states s_i (evenly spaced) get a fresh action a_i ~ pi_end(.|s_i), drawn from the watch's
   own generator and never executed or learned from. ``entropy`` is the mean of
   -ln pi_end(a_i|s_i), an unbiased estimate of the policy's entropy where it goes (nats; 0 =
-  deterministic). ``change``, at the next window's end, is the mean of ln pi_end(a_i|s_i) -
-  ln pi_next(a_i|s_i): an unbiased estimate of the mean KL(pi_end || pi_next) over the probe
-  states, how far the policy moved during the window (nats; None in the first window). The
-  actions the learner took would not do: learning raised their probabilities, which biases
-  such an estimate below zero. Below :data:`CHANGING` the policy has stopped changing: on a
+  deterministic). ``change``, at the next window's end, is the mean of |ln pi_end(a_i|s_i) -
+  ln pi_next(a_i|s_i)|: how far the policy moved during the window at the probes (nats; 0 =
+  not at all, None in the first window). The learner's own actions would not do as probes:
+  learning made them likelier. Below :data:`CHANGING` the policy has stopped changing: on a
   robot it no longer learns.
 
 Not in the paper: a report for /diagnostics and the run summary (docs/pretraining.md).
@@ -27,7 +26,7 @@ WINDOW = 200
 PROBES = 50
 """States per window whose fresh actions estimate the entropy and the change."""
 CHANGING = 1e-3
-"""Nats per window: a smaller estimated KL(pi_t || pi_end) is a policy that stopped changing."""
+"""Nats per window: a smaller change is a policy that stopped changing."""
 
 
 class Window(NamedTuple):
@@ -74,7 +73,8 @@ class PolicyWatch:
             return None
         change = None
         if self._probes:
-            change = float(np.mean([lp - policy.log_prob(px, a) for px, a, lp in self._probes]))
+            change = float(np.mean([abs(lp - policy.log_prob(px, a))
+                                    for px, a, lp in self._probes]))
         every = max(1, len(self._states) // self.probes)
         self._probes = []
         for px in self._states[every - 1::every][:self.probes]:

@@ -1,21 +1,31 @@
-"""How a pretrained policy keeps learning: temperature schedules on validation variants.
+"""How a pretrained policy keeps learning: schedules and other mechanisms on validation variants.
 
 The study behind the learner's ``pretrained_exploration`` and ``pretrained_exploration_steps``
-defaults (docs/pretraining.md). For one robot and its ``btac pretrain`` checkpoint, each
-schedule T0:N (T0 at load, back to 1 over N learning steps along a half cosine; N = 0: T0 for
-good) runs on validation variants (seeds 500-999, never the held-out ones), paired by seed
-with the same learner from scratch. ``T0:N:P`` also sets the actor's step size to
-alpha_pi / T^P on the actor's theta / T (the learner uses P = 1: theta moves as at T = 1;
-P = 2 is the exact gradient step of the tempered policy, P = 0 moves theta T times as far).
-Prints one row per schedule: steps to half the gait
-(median, / scratch), first and last 1000 steps, the seeds where the last 1000 beat scratch
-and where they beat 1.1 x the arm's own first 1000 (of those whose first 1000 is below the
-variant's gait).
+defaults (docs/pretraining.md). For one robot and a ``btac pretrain`` checkpoint, each arm
+runs on validation variants (seeds 500-999, never the held-out ones), paired by seed with the
+same learner from scratch. An arm is a schedule ``T0:N[:P]`` (T0 at load, back to 1 over N
+learning steps along a half cosine; N = 0: T0 for good; the actor's theta / T steps with
+alpha_pi / T^P: the learner uses P = 1, theta moves as at T = 1; P = 2 is the exact gradient
+step of the tempered policy, P = 0 moves theta T times as far), then any of these, joined by
+``+`` (none of them is in the learner):
+
+* ``soft=K``: theta / K for good at load (the loaded actor softened; the robot learns on it);
+* ``clip=B``: every loaded theta weight bounded to [-B, B] (bounded preferences at load);
+* ``critic=K``: the critic's weights times K at load (K > 1: an optimistic critic);
+* ``reheat=T:M``: whenever the policy has stopped changing (the learner's policy watch:
+  below 0.001 nats per 200 steps) with no schedule left, a new schedule T:M starts;
+* ``fade=C0:C1:M``: the loaded theta's share falls from C0 to C1 over M steps along a half
+  cosine, the robot's own learning kept (dense actors only).
+
+Prints one row per arm: steps to half the gait (median, / scratch), first and last 1000
+steps, the seeds where the last 1000 beat scratch and where they beat 1.1 x the arm's own
+first 1000 (of those whose first 1000 is below the variant's gait).
 
     .venv/bin/python benchmarks/bench_exploration.py --robot a \
-        --checkpoint runs/pre_a/checkpoint.npz --schedules 1:0,2:0,3:2000,3:2000:0,3:2000:2
+        --checkpoint runs/pre_a/checkpoint.npz --arms 1:0,3:2000,1:0+soft=2,3:2000+critic=1.5
 """
 import argparse
+import math
 import pathlib
 import sys
 import time
@@ -28,24 +38,37 @@ sys.path.insert(0, str(ROOT))
 from btac_ros.cli import executors  # noqa: E402
 from btac_ros.cli import robot_cli as rc  # noqa: E402
 from btac_ros.cli.robot_life import live, make_controller  # noqa: E402
+from btac_ros.control import pretrained  # noqa: E402
+from btac_ros.control.policy_watch import CHANGING  # noqa: E402
 from btac_ros.robots.variants import validation_seed, VALIDATION  # noqa: E402
 
-
-def schedule(text):
-    """Return (T0, N, P) of 'T0:N[:P]'."""
-    parts = text.split(':')
-    if len(parts) not in (2, 3):
-        raise argparse.ArgumentTypeError(f'a schedule is T0:N[:P], got {text!r}')
-    return float(parts[0]), int(parts[1]), float(parts[2]) if len(parts) == 3 else 1.0
+MECHANISMS = {'soft': 1, 'clip': 1, 'critic': 1, 'reheat': 2, 'fade': 3}
 
 
-def run_arm(task):
-    """Run one life: task = (robot, checkpoint or None, (T0, N, P), variant, seed, steps)."""
-    robot, checkpoint, (t0, n, p), variant, seed, steps = task
-    if checkpoint is None:
-        return live(make_controller(robot, seed), robot, variant, seed, steps)
-    ctl = make_controller(robot, seed, checkpoint=checkpoint, pretrained_exploration=t0,
-                          pretrained_exploration_steps=n)
+def arm(text):
+    """Return (text, (T0, N, P), {mechanism: values}) of 'T0:N[:P][+name=v[:v...]]...'."""
+    head, *rest = text.split('+')
+    parts = head.split(':')
+    try:
+        if len(parts) not in (2, 3):
+            raise ValueError
+        sched = float(parts[0]), int(parts[1]), float(parts[2]) if len(parts) == 3 else 1.0
+        extra = {}
+        for item in rest:
+            name, values = item.split('=')
+            extra[name] = tuple(float(v) for v in values.split(':'))
+            if len(extra[name]) != MECHANISMS[name]:
+                raise ValueError
+    except (ValueError, KeyError):
+        raise argparse.ArgumentTypeError(
+            f'an arm is T0:N[:P] then +soft=K, +clip=B, +critic=K, +reheat=T:M, '
+            f'+fade=C0:C1:M; got {text!r}') from None
+    return text, sched, extra
+
+
+def prepare(ctl, sched, extra):
+    """Apply an arm's step-size power and mechanisms to a freshly loaded controller."""
+    t0, n, p = sched
     if p != 1.0:
         base = ctl._set_temperature
 
@@ -54,6 +77,63 @@ def run_arm(task):
             ctl.agent.alpha_pi = ctl.cfg.alpha_pi / temperature ** p
         ctl._set_temperature = set_temperature
         set_temperature(ctl.temperature)
+    theta = pretrained.actor_weights(ctl.agent)
+    if 'soft' in extra:
+        theta /= extra['soft'][0]
+    if 'clip' in extra:
+        bound = extra['clip'][0] / ctl.temperature
+        np.clip(theta, -bound, bound, out=theta)
+    if 'critic' in extra:
+        ctl.agent.critic.w *= extra['critic'][0]
+    hooks = []
+    if 'fade' in extra:
+        if getattr(ctl.agent.policy, 'store', None) is not None:
+            raise SystemExit('fade: dense actors only')
+        c0, c1, m = extra['fade']
+        prior = theta.copy()  # the loaded actor (theta / T0)
+        theta *= c0
+        share = [c0]
+
+        def fade():
+            if ctl.actor_resets:  # the actor restarted from zero: no prior left
+                return
+            t = min(ctl.step_count, m)
+            c = c1 + (c0 - c1) * 0.5 * (1.0 + math.cos(math.pi * t / m))
+            theta[...] += (c - share[0]) * prior
+            share[0] = c
+        hooks.append(fade)
+    if 'reheat' in extra:
+        t_r, m = extra['reheat']
+        seen = [0]
+
+        def reheat():
+            windows = ctl.watch.windows
+            if len(windows) > seen[0]:
+                seen[0] = len(windows)
+                change = windows[-1].change
+                if ctl.schedule is None and change is not None and change < CHANGING:
+                    ctl.schedule = pretrained.Temperature(t_r, int(m))
+                    ctl._explore(0)
+        hooks.append(reheat)
+    if hooks:
+        act = ctl.act
+
+        def act_and_hook(*args, **kwargs):
+            out = act(*args, **kwargs)
+            for hook in hooks:
+                hook()
+            return out
+        ctl.act = act_and_hook
+
+
+def run_arm(task):
+    """Run one life: task = (robot, checkpoint or None, arm, variant, seed, steps)."""
+    robot, checkpoint, (_, sched, extra), variant, seed, steps = task
+    if checkpoint is None:
+        return live(make_controller(robot, seed), robot, variant, seed, steps)
+    ctl = make_controller(robot, seed, checkpoint=checkpoint, pretrained_exploration=sched[0],
+                          pretrained_exploration_steps=sched[1])
+    prepare(ctl, sched, extra)
     return live(ctl, robot, variant, seed, steps)
 
 
@@ -66,8 +146,8 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--robot', default='a')
     parser.add_argument('--checkpoint', required=True)
-    parser.add_argument('--schedules', type=lambda t: [schedule(s) for s in t.split(',')],
-                        default=[(1.0, 0, 1.0), (3.0, 2000, 1.0)])
+    parser.add_argument('--arms', type=lambda t: [arm(s) for s in t.split(',')],
+                        default=[arm('1:0'), arm('3:2000')])
     parser.add_argument('--first-variant', type=int, default=600,
                         help=f'first validation variant ({VALIDATION}..)')
     parser.add_argument('--runs', type=int, default=20)
@@ -77,30 +157,27 @@ def main():
     robot, steps = args.robot, args.steps or rc.default_steps(args.robot)
     variants = [validation_seed(args.first_variant - VALIDATION + k) for k in range(args.runs)]
     start = time.perf_counter()
-    gaits = list(executors.run(run_gait, [(robot, v, steps) for v in variants], 'local',
-                               args.jobs))
-    arms = [None] + args.schedules
-    tasks = [(robot, None if arm is None else args.checkpoint, arm or (1.0, 0, 1.0), v, k,
-              steps) for arm in arms for k, v in enumerate(variants)]
-    curves = dict(executors.run(run_arm, tasks, 'local', args.jobs))
-    gait = np.array([c for _, c in sorted(gaits, key=lambda tc: variants.index(tc[0][1]))])
-    gait_cm = gait * rc.CM_PER_PULSE
-    d = {arm: np.array([curves[t] for t in tasks if t[2] == (arm or (1.0, 0, 1.0))
-                        and (t[1] is None) == (arm is None)]) * rc.CM_PER_PULSE
-         for arm in arms}
+    gaits = {t[1]: c for t, c in executors.run(
+        run_gait, [(robot, v, steps) for v in variants], 'local', args.jobs)}
+    scratch = ('scratch', None, None)
+    arms = [scratch] + args.arms
+    tasks = [(robot, None if a is scratch else args.checkpoint, a, v, k, steps)
+             for a in arms for k, v in enumerate(variants)]
+    curves = {(t[2][0], t[3]): c for t, c in executors.run(run_arm, tasks, 'local', args.jobs)}
+    gait_cm = np.array([gaits[v] for v in variants]) * rc.CM_PER_PULSE
+    d = {a[0]: np.array([curves[(a[0], v)] for v in variants]) * rc.CM_PER_PULSE for a in arms}
     print(f'robot {robot}, validation variants {variants[0]}-{variants[-1]}, {steps} steps, '
           f'{time.perf_counter() - start:.0f} s; gait over the last {rc.LAST} steps '
           f'{rc.last_distance(gait_cm).mean():.1f} cm')
-    scratch_hit = np.median([h or steps for h in rc.half_speed_steps(d[None], gait_cm)])
-    scratch_last = rc.last_distance(d[None])
-    print('| schedule T0:N:P | steps to half the gait (/ scratch) | first 1000, cm | '
+    scratch_hit = np.median([h or steps for h in rc.half_speed_steps(d['scratch'], gait_cm)])
+    scratch_last = rc.last_distance(d['scratch'])
+    print('| arm | steps to half the gait (/ scratch) | first 1000, cm | '
           'last 1000, cm | last >= scratch | last >= 1.1 x first |')
     print('|---|---|---|---|---|---|')
-    for arm in arms:
-        first, last = rc.first_distance(d[arm]), rc.last_distance(d[arm])
-        hit = np.median([h or steps for h in rc.half_speed_steps(d[arm], gait_cm)])
+    for name, *_ in arms:
+        first, last = rc.first_distance(d[name]), rc.last_distance(d[name])
+        hit = np.median([h or steps for h in rc.half_speed_steps(d[name], gait_cm)])
         below = first < rc.last_distance(gait_cm)
-        name = 'scratch' if arm is None else f'{arm[0]:g}:{arm[1]}:{arm[2]:g}'
         print(f'| {name} | {hit:.0f} ({hit / scratch_hit:.2f}) | {first.mean():.1f} | '
               f'{last.mean():.1f} | {np.sum(last >= scratch_last)}/{len(variants)} | '
               f'{np.sum(last[below] >= 1.1 * first[below])}/{below.sum()} |')

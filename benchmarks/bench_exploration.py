@@ -19,7 +19,8 @@ step of the tempered policy, P = 0 moves theta T times as far), then any of thes
 
 Prints one row per arm: steps to half the gait (median, / scratch), first and last 1000
 steps, the seeds where the last 1000 beat scratch and where they beat 1.1 x the arm's own
-first 1000 (of those whose first 1000 is below the variant's gait).
+first 1000 (of those whose first 1000 is below the variant's gait); then, per arm, the
+variants where it ends behind scratch.
 
     .venv/bin/python benchmarks/bench_exploration.py --robot a \
         --checkpoint runs/pre_a/checkpoint.npz --arms 1:0,3:2000,1:0+soft=2,3:2000+critic=1.5
@@ -181,6 +182,11 @@ def main():
         print(f'| {name} | {hit:.0f} ({hit / scratch_hit:.2f}) | {first.mean():.1f} | '
               f'{last.mean():.1f} | {np.sum(last >= scratch_last)}/{len(variants)} | '
               f'{np.sum(last[below] >= 1.1 * first[below])}/{below.sum()} |')
+    print('variants where the last 1000 steps are behind scratch:')
+    for name, *_ in arms[1:]:
+        behind = [v for v, end, s in zip(variants, rc.last_distance(d[name]), scratch_last)
+                  if end < s]
+        print(f'  {name}: {", ".join(map(str, behind)) or "none"}')
 
 
 if __name__ == '__main__':

@@ -111,3 +111,20 @@ def test_average_is_the_mean_of_dense_learners_and_none_for_sparse():
     mean = pretrain_cli.average([a, b])
     np.testing.assert_array_equal(mean['w'], [2.0, 4.0])
     assert pretrain_cli.average([{**a, 'theta_nodes': np.zeros(0)}, b]) is None
+
+
+def test_default_training_is_nine_short_variants_up_to_two_joints():
+    # The same steps per learner as 3 x 3000; chosen on validation variants (docs/pretraining.md).
+    assert pretrain_cli.default_training('a') == (9, 1000)
+    assert pretrain_cli.default_training('b') == (9, 1000)
+    assert pretrain_cli.default_training('c') == (3, 5000)
+
+
+def test_the_default_training_is_what_a_run_without_options_records(tmp_path, monkeypatch):
+    monkeypatch.setattr(pretrain_cli, 'SHORT_STEPS', 20)  # a short run; the variants as shipped
+    args = ['pretrain', '--robot', 'a', '--out', str(tmp_path), '--learners', '1',
+            '--validation-runs', '1', '--validation-steps', '10', '--no-progress', '--jobs', '1']
+    assert main(args) == 0
+    record = json.loads((tmp_path / 'pretrain.json').read_text())
+    assert (record['variants'], record['steps']) == (9, 20)
+    assert len(record['training_variants'][0]) == 9

@@ -40,6 +40,7 @@ from btac_ros.robots.models import label, model
 from btac_ros.robots.variants import training_seed, validation_seed
 
 AVERAGE = 'average'
+SHORT_VARIANTS, SHORT_STEPS = 9, 1000  # the training of a robot with up to 2 joints
 
 
 class Run(NamedTuple):
@@ -59,11 +60,12 @@ def add_arguments(parser):
     parser.add_argument('--out', default='runs/pretrain', help='output folder (runs/pretrain)')
     parser.add_argument('--learners', type=positive_int, default=4,
                         help='K learners trained in parallel, then combined (4)')
-    parser.add_argument('--variants', type=positive_int, default=3,
-                        help='randomized robots each learner learns on, in turn (3)')
+    parser.add_argument('--variants', type=positive_int, default=None,
+                        help='randomized robots each learner learns on, in turn (9 up to 2 '
+                             'joints, Robots A and B; 3 above, C)')
     parser.add_argument('--steps', type=positive_int, default=None,
-                        help='steps on each variant (3000 on Robots A and B, 5000 on C and '
-                             'on a robot file with more than 2 joints)')
+                        help='steps on each variant (1000 up to 2 joints; 5000 on C and on a '
+                             'robot file with more than 2 joints)')
     parser.add_argument('--validation-runs', type=positive_int, default=4,
                         help='validation variants per candidate (4)')
     parser.add_argument('--validation-steps', type=positive_int, default=1000,
@@ -71,6 +73,18 @@ def add_arguments(parser):
     parser.add_argument('--seed', type=nonnegative_int, default=0, help='base seed (0)')
     parser.add_argument('--no-progress', action='store_true', help='no progress bar')
     add_executor_arguments(parser)
+
+
+def default_training(robot):
+    """Return (variants, steps on each) of a learner's training on ``robot``.
+
+    Up to 2 joints (A, B) 9 variants x 1000 steps: on validation variants it ended ahead of
+    scratch on more seeds than 3 x 3000, the same steps (docs/pretraining.md); more joints
+    (C) 3 x :func:`default_steps`.
+    """
+    if model(robot).n_joints <= 2:
+        return SHORT_VARIANTS, SHORT_STEPS
+    return 3, default_steps(robot)
 
 
 def plan_training(robot, learners, variants, steps, seed):
@@ -161,7 +175,9 @@ def run(args):
     if out is None:
         return 2
     robot = args.robot
-    steps = args.steps or default_steps(robot)
+    variants, steps = default_training(robot)
+    args.variants = args.variants or variants
+    steps = args.steps or steps
     try:
         training = plan_training(robot, args.learners, args.variants, steps, args.seed)
         validation_seed(args.validation_runs - 1)

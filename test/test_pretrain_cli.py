@@ -113,11 +113,12 @@ def test_average_is_the_mean_of_dense_learners_and_none_for_sparse():
     assert pretrain_cli.average([{**a, 'theta_nodes': np.zeros(0)}, b]) is None
 
 
-def test_default_training_is_nine_short_variants_up_to_two_joints():
-    # The same steps per learner as 3 x 3000; chosen on validation variants (docs/pretraining.md).
+def test_default_training_is_more_variants_than_three_of_the_same_steps():
+    # The steps per learner of 3 x 3000 and 3 x 5000; chosen on validation variants
+    # (docs/pretraining.md).
     assert pretrain_cli.default_training('a') == (9, 1000)
     assert pretrain_cli.default_training('b') == (9, 1000)
-    assert pretrain_cli.default_training('c') == (3, 5000)
+    assert pretrain_cli.default_training('c') == (6, 2500)
 
 
 def test_the_default_training_is_what_a_run_without_options_records(tmp_path, monkeypatch):

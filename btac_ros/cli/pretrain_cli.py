@@ -41,6 +41,7 @@ from btac_ros.robots.variants import training_seed, validation_seed
 
 AVERAGE = 'average'
 SHORT_VARIANTS, SHORT_STEPS = 9, 1000  # the training of a robot with up to 2 joints
+LONG_VARIANTS = 6  # more joints: 6 variants of half a run's steps each
 
 
 class Run(NamedTuple):
@@ -62,9 +63,9 @@ def add_arguments(parser):
                         help='K learners trained in parallel, then combined (4)')
     parser.add_argument('--variants', type=positive_int, default=None,
                         help='randomized robots each learner learns on, in turn (9 up to 2 '
-                             'joints, Robots A and B; 3 above, C)')
+                             'joints, Robots A and B; 6 above, C)')
     parser.add_argument('--steps', type=positive_int, default=None,
-                        help='steps on each variant (1000 up to 2 joints; 5000 on C and on a '
+                        help='steps on each variant (1000 up to 2 joints; 2500 on C and on a '
                              'robot file with more than 2 joints)')
     parser.add_argument('--validation-runs', type=positive_int, default=4,
                         help='validation variants per candidate (4)')
@@ -78,13 +79,13 @@ def add_arguments(parser):
 def default_training(robot):
     """Return (variants, steps on each) of a learner's training on ``robot``.
 
-    Up to 2 joints (A, B) 9 variants x 1000 steps: on validation variants it ended ahead of
-    scratch on more seeds than 3 x 3000, the same steps (docs/pretraining.md); more joints
-    (C) 3 x :func:`default_steps`.
+    Up to 2 joints (A, B) 9 variants x 1000 steps, more joints (C) 6 x half of
+    :func:`default_steps` (2500): on validation variants they ended ahead of scratch on more
+    seeds than 3 variants of the same steps in all (docs/pretraining.md).
     """
     if model(robot).n_joints <= 2:
         return SHORT_VARIANTS, SHORT_STEPS
-    return 3, default_steps(robot)
+    return LONG_VARIANTS, default_steps(robot) // 2
 
 
 def plan_training(robot, learners, variants, steps, seed):

@@ -13,7 +13,7 @@ import time
 
 import pytest
 
-from btac_ros.drivers.fake_pca9685 import read_log
+from btac_ros.drivers.fake_pca9685 import LOG_HEADER, read_log
 from btac_ros.control import contract as c
 from ros_helpers import child_env, Children, fresh_domain, InProcess, node_argv, wait_for
 
@@ -90,6 +90,13 @@ def graph(tmp_path):
     kids.close()
 
 
+def rows_written(log):
+    """Return the mock log's rows; [] until the driver has opened it and written its header."""
+    if not log.exists() or log.stat().st_size <= len(LOG_HEADER):
+        return []
+    return read_log(log)
+
+
 def driver(tmp_path, **params):
     return node_argv('servo_driver_node', hardware='mock', mock_log=tmp_path / 'mock.csv',
                      **params)
@@ -155,7 +162,7 @@ def test_timeout_relax_and_shutdown_full_off(graph, tmp_path):
                                        on_timeout='relax'))
     log = tmp_path / 'mock.csv'
     probe.g.wait_matched(probe.pub, probe.subs[0], timeout=20)
-    wait_for(lambda: read_log(log)[13:] == full_off((0, 1)), 10, probe.g.spin,
+    wait_for(lambda: rows_written(log)[13:] == full_off((0, 1)), 10, probe.g.spin,
              'relaxed after 0.5 s without a command')
     assert read_log(log)[5:13] == blocks((0, 1), [0.0, 0.0])        # start: the middle
     wait_for(lambda: any('relaxed' in s.message for s in probe.diagnostics), 5, probe.g.spin,

@@ -177,19 +177,18 @@ def run(args):
         return 2
     robot = args.robot
     variants, steps = default_training(robot)
-    args.variants = args.variants or variants
-    steps = args.steps or steps
+    variants, steps = args.variants or variants, args.steps or steps
     try:
-        training = plan_training(robot, args.learners, args.variants, steps, args.seed)
+        training = plan_training(robot, args.learners, variants, steps, args.seed)
         validation_seed(args.validation_runs - 1)
     except ValueError as exc:
         return fail('pretrain', f'--learners/--variants/--validation-runs: {exc}')
     # The robot's model and URDF text: a changed robot file does not reuse old parts.
     key = json.dumps([robot, repr(model(robot)), model(robot).urdf.read_text(), args.learners,
-                      args.variants, steps, args.validation_runs, args.validation_steps,
+                      variants, steps, args.validation_runs, args.validation_steps,
                       args.seed])
     parts = Parts(out, hashlib.sha256(key.encode()).hexdigest()[:16])
-    total = len(training) * args.variants * steps
+    total = len(training) * variants * steps
     total += (args.learners + 1) * args.validation_runs * args.validation_steps
     from tqdm import tqdm
     start = time.perf_counter()
@@ -211,11 +210,11 @@ def run(args):
                                    for r in validation if r.name == name]))
               for name in candidates}
     best = max(scores, key=lambda name: (scores[name], name == AVERAGE))
-    record = write_checkpoint(out / 'checkpoint.npz', robot, candidates[best], args, steps,
-                              training, scores, best)
+    record = write_checkpoint(out / 'checkpoint.npz', robot, candidates[best], args, training,
+                              scores, best)
     (out / 'pretrain.json').write_text(json.dumps(record, indent=1) + '\n')
     from btac_ros.cli.robot_cli import CM_PER_PULSE
-    print(f'btac pretrain: robot {label(robot)}, {args.learners} learners x {args.variants} '
+    print(f'btac pretrain: robot {label(robot)}, {args.learners} learners x {variants} '
           f'variants x {steps} steps, validated on {args.validation_runs} x '
           f'{args.validation_steps} steps, in {wall:.1f} s ({args.jobs} {args.executor} job(s))')
     for name, score in sorted(scores.items(), key=lambda kv: -kv[1]):
@@ -225,16 +224,17 @@ def run(args):
     return 0
 
 
-def write_checkpoint(path, robot, params, args, steps, training, scores, best):
+def write_checkpoint(path, robot, params, args, training, scores, best):
     """Write the pretrained checkpoint (the learner node's format, step 0); return the record."""
     cfg = robot_config(robot)
-    record = {'robot': robot, 'learners': args.learners, 'variants': args.variants,
+    variants, steps = len(training[0].variants), training[0].steps
+    record = {'robot': robot, 'learners': args.learners, 'variants': variants,
               'steps': steps, 'training_variants': [list(r.variants) for r in training],
               'validation_runs': args.validation_runs,
               'validation_steps': args.validation_steps, 'seed': args.seed,
               'validation_pulses': scores, 'written': best,
               'summary': f'btac pretrain: robot {label(robot)}, {args.learners} learners x '
-                         f'{args.variants} variants x {steps} steps, {best}'}
+                         f'{variants} variants x {steps} steps, {best}'}
     save_checkpoint(path, params=params, step=0,
                     rng_state=np.random.default_rng(args.seed).bit_generator.state,
                     config_hash=cfg.learner_hash(),

@@ -15,7 +15,10 @@ step of the tempered policy, P = 0 moves theta T times as far), then any of thes
 * ``reheat=T:M``: whenever the policy has stopped changing (the learner's policy watch:
   below 0.001 nats per 200 steps) with no schedule left, a new schedule T:M starts;
 * ``fade=C0:C1:M``: the loaded theta's share falls from C0 to C1 over M steps along a half
-  cosine, the robot's own learning kept (dense actors only).
+  cosine, the robot's own learning kept (dense actors only);
+* ``floor=F``: the schedule falls to F instead of 1 and stays there (the temperature never
+  below F: an exploration floor on the robot);
+* ``alpha=K``: the actor's step size alpha_pi times K from the load on.
 
 Prints one row per arm: steps to half the gait (median, / scratch), first and last 1000
 steps, the seeds where the last 1000 beat scratch and where they beat 1.1 x the arm's own
@@ -26,6 +29,7 @@ variants where it ends behind scratch.
         --checkpoint runs/pre_a/checkpoint.npz --arms 1:0,3:2000,1:0+soft=2,3:2000+critic=1.5
 """
 import argparse
+import dataclasses
 import math
 import pathlib
 import sys
@@ -43,7 +47,24 @@ from btac_ros.control import pretrained  # noqa: E402
 from btac_ros.control.policy_watch import CHANGING  # noqa: E402
 from btac_ros.robots.variants import validation_seed, VALIDATION  # noqa: E402
 
-MECHANISMS = {'soft': 1, 'clip': 1, 'critic': 1, 'reheat': 2, 'fade': 3}
+MECHANISMS = {'soft': 1, 'clip': 1, 'critic': 1, 'reheat': 2, 'fade': 3, 'floor': 1,
+              'alpha': 1}
+
+
+@dataclasses.dataclass(frozen=True)
+class Floored(pretrained.Temperature):
+    """A schedule that falls from T0 to ``floor`` (not 1) along the same half cosine."""
+
+    floor: float = 1.0
+
+    def at(self, t: int) -> float:
+        """Return T(t) = F + (T0 - F) (1 + cos(pi t / N)) / 2 for t < N, F from N on."""
+        if self.steps == 0:
+            return float(self.start)
+        if t >= self.steps:
+            return self.floor
+        return self.floor + (self.start - self.floor) * 0.5 * (
+            1.0 + math.cos(math.pi * t / self.steps))
 
 
 def arm(text):
@@ -63,7 +84,7 @@ def arm(text):
     except (ValueError, KeyError):
         raise argparse.ArgumentTypeError(
             f'an arm is T0:N[:P] then +soft=K, +clip=B, +critic=K, +reheat=T:M, '
-            f'+fade=C0:C1:M; got {text!r}') from None
+            f'+fade=C0:C1:M, +floor=F, +alpha=K; got {text!r}') from None
     return text, sched, extra
 
 
@@ -78,6 +99,11 @@ def prepare(ctl, sched, extra):
             ctl.agent.alpha_pi = ctl.cfg.alpha_pi / temperature ** p
         ctl._set_temperature = set_temperature
         set_temperature(ctl.temperature)
+    if 'floor' in extra and ctl.schedule is not None:
+        ctl.schedule = Floored(ctl.schedule.start, ctl.schedule.steps, extra['floor'][0])
+    if 'alpha' in extra:
+        ctl.cfg = dataclasses.replace(ctl.cfg, alpha_pi=ctl.cfg.alpha_pi * extra['alpha'][0])
+        ctl.agent.alpha_pi = ctl.cfg.alpha_pi / ctl.temperature ** p
     theta = pretrained.actor_weights(ctl.agent)
     if 'soft' in extra:
         theta /= extra['soft'][0]

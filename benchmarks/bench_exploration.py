@@ -30,7 +30,6 @@ variants where it ends behind scratch.
 """
 import argparse
 import dataclasses
-import math
 import pathlib
 import sys
 import time
@@ -61,10 +60,7 @@ class Floored(pretrained.Temperature):
         """Return T(t) = F + (T0 - F) (1 + cos(pi t / N)) / 2 for t < N, F from N on."""
         if self.steps == 0:
             return float(self.start)
-        if t >= self.steps:
-            return self.floor
-        return self.floor + (self.start - self.floor) * 0.5 * (
-            1.0 + math.cos(math.pi * t / self.steps))
+        return self.floor + (self.start - self.floor) * pretrained.half_cosine(t, self.steps)
 
 
 def arm(text):
@@ -124,8 +120,7 @@ def prepare(ctl, sched, extra):
         def fade():
             if ctl.actor_resets:  # the actor restarted from zero: no prior left
                 return
-            t = min(ctl.step_count, m)
-            c = c1 + (c0 - c1) * 0.5 * (1.0 + math.cos(math.pi * t / m))
+            c = c1 + (c0 - c1) * pretrained.half_cosine(ctl.step_count, m)
             theta[...] += (c - share[0]) * prior
             share[0] = c
         hooks.append(fade)

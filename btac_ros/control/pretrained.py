@@ -40,6 +40,16 @@ def pretrained_info(extra):
     return None if value is None else json.loads(str(value))
 
 
+def half_cosine(t: float, steps: int) -> float:
+    """Return the share left at step t of a fall from 1 to 0 over ``steps`` > 0 steps.
+
+    (1 + cos(pi t / N)) / 2 for t < N, and 0 from t = N on.
+    """
+    if t >= steps:
+        return 0.0
+    return 0.5 * (1.0 + math.cos(math.pi * t / steps))
+
+
 @dataclass(frozen=True)
 class Temperature:
     """The temperature T(t) of a loaded pretrained policy, t learning steps after the load.
@@ -56,9 +66,7 @@ class Temperature:
         """Return T(t) (>= 1)."""
         if self.steps == 0:
             return float(self.start)
-        if t >= self.steps:
-            return 1.0
-        return 1.0 + (self.start - 1.0) * 0.5 * (1.0 + math.cos(math.pi * t / self.steps))
+        return 1.0 + (self.start - 1.0) * half_cosine(t, self.steps)
 
 
 def actor_weights(agent) -> np.ndarray:

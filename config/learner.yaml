@@ -73,7 +73,7 @@ learner:
     pretrained_exploration: 3.0
     # learning steps over which the temperature falls from T0 to 1 (a half cosine; 0 = T0 for good)
     pretrained_exploration_steps: 2000
-    # a pretrained checkpoint: the policy is worse than chance when the distance over these first steps is below zero (0 = no check)
+    # a pretrained checkpoint: the policy is worse than chance when the distance over these first steps is below that of learners from scratch (btac pretrain measures it; 0 = no check)
     transfer_check_steps: 200
     # worse than chance: 'warn' (log, /diagnostics) or 'reset' (also restart the actor from zero)
     on_bad_transfer: reset

@@ -14,7 +14,7 @@ from btac_ros.control.learner_loop import LearnerLoop
 from ros_helpers import child_env, fresh_domain, node_argv
 
 
-def write_pretrained(path, cfg=None):
+def write_pretrained(path, cfg=None, record=None):
     """Write a pretrained checkpoint of ``cfg``'s layout with a non-zero actor."""
     cfg = cfg or LearnerConfig()
     ctl = LearningController(cfg)
@@ -23,7 +23,7 @@ def write_pretrained(path, cfg=None):
     save_checkpoint(path, params=state, step=0, rng_state=ctl.rng.bit_generator.state,
                     config_hash=cfg.learner_hash(),
                     extra={pretrained.LAYOUT: json.dumps(cfg.layout()),
-                           pretrained.PRETRAINED: json.dumps({'summary': 'test'})})
+                           pretrained.PRETRAINED: json.dumps(record or {'summary': 'test'})})
     return state
 
 
@@ -82,6 +82,36 @@ def test_a_policy_that_walks_forwards_passes_the_check(tmp_path):
     assert loop.ctl.transfer.verdict == pretrained.OK and loop.ctl.actor_resets == 0
     assert loop.status().level == 'OK'
     assert any('better than chance' in m for _, m in log.lines)
+
+
+@pytest.mark.parametrize('per_step, verdict', [(-3, pretrained.OK), (-6, pretrained.BAD)])
+def test_the_check_compares_with_the_recorded_chance(tmp_path, per_step, verdict):
+    # Chance -100 pulses over 20 steps, as btac pretrain records it (m): -50 over the 10 here.
+    metres = LearnerConfig().metres_per_pulse
+    chance = {'runs': 20, 'steps': 20, 'distance_m': -100 * metres}
+    path = tmp_path / 'pre.npz'
+    write_pretrained(path, record={'summary': 'test', pretrained.CHANCE: chance})
+    cfg = LearnerConfig(checkpoint_path=str(path), transfer_check_steps=10)
+    log = Log()
+    loop = LearnerLoop(cfg, send=lambda *a: None, learned=lambda *a: None, log=log)
+    assert loop.ctl.transfer.chance == pytest.approx(-50)
+    assert loop.status().values['transfer_chance_m'] == f'{-50 * metres:.4f}'
+    walk(loop, [per_step * k for k in range(12)])   # 10 learning steps and one more
+    assert loop.ctl.transfer.verdict == verdict
+    assert loop.ctl.actor_resets == (verdict == pretrained.BAD)
+    assert any(f'chance ({-50 * metres:.3f} m)' in m or f'(chance {-50 * metres:.3f} m)' in m
+               for _, m in log.lines)
+
+
+def test_chance_units_scale_with_the_steps_and_default_to_zero():
+    record = {pretrained.CHANCE: {'runs': 4, 'steps': 200, 'distance_m': -0.1}}
+    assert pretrained.chance_units(record, 100, 0.01) == pytest.approx(-5.0)
+    assert pretrained.chance_units({'summary': 'old'}, 100, 0.01) == 0.0
+    assert pretrained.chance_units(None, 100, 0.01) == 0.0
+    check = pretrained.TransferCheck(2, chance=3.0)
+    assert check.add(1) is None and check.add(1) == pretrained.BAD   # 2 < 3
+    check = pretrained.TransferCheck(1, chance=-3.0)
+    assert check.add(0) == pretrained.NO_PROGRESS   # exactly zero: no progress, not chance
 
 
 def test_an_ordinary_checkpoint_is_no_transfer(tmp_path):

@@ -14,7 +14,7 @@ from btac_ros.robots import crawler
 from btac_ros.robots.variants import HELD_OUT
 
 SMALL = ['--learners', '2', '--variants', '2', '--steps', '40', '--validation-runs', '2',
-         '--validation-steps', '30', '--no-progress']
+         '--validation-steps', '30', '--chance-runs', '2', '--no-progress']
 
 
 def pretrain(out, *extra):
@@ -41,8 +41,8 @@ def reference(tmp_path_factory):
 
 def test_pretraining_never_builds_a_held_out_robot(reference):
     _, _, seen = reference
-    # 2 learners x 2 variants, then 3 candidates x 2 validation variants.
-    assert len(seen) == 2 * 2 + 3 * 2
+    # 2 learners x 2 variants, then 3 candidates x 2 validation variants, then 2 chance runs.
+    assert len(seen) == 2 * 2 + 3 * 2 + 2
     assert all(0 < v < HELD_OUT for v in seen)
     assert sorted(set(seen)) == [1, 2, 3, 4, 500, 501]
 
@@ -55,6 +55,23 @@ def test_no_argument_reaches_the_held_out_robots(tmp_path, capsys):
     assert len(err) == 1 and 'held out' in err[0]
     assert main(['pretrain', '--out', str(tmp_path), '--validation-runs', '501',
                  '--no-progress']) == 2
+    assert main(['pretrain', '--out', str(tmp_path), '--chance-runs', '501',
+                 '--no-progress']) == 2
+
+
+def test_chance_is_the_mean_of_learners_from_scratch_over_the_checks_steps(reference):
+    out, _, _ = reference
+    chance = json.loads((out / 'pretrain.json').read_text())['chance']
+    steps = robot_config('a').transfer_check_steps
+    assert (chance['runs'], chance['steps']) == (2, steps)
+    runs = pretrain_cli.plan_chance('a', 2, 0)
+    assert [r.params for r in runs] == [None, None]   # from scratch
+    pulses = [pretrain_cli.run_one(r)[1][0] for r in runs]
+    assert chance['distance_m'] == pytest.approx(np.mean(pulses)
+                                                 * robot_config('a').metres_per_pulse)
+    cfg = robot_config('a', checkpoint_path=str(out / 'checkpoint.npz'))
+    loop = LearnerLoop(cfg, send=None, learned=None, log=None)
+    assert loop.ctl.transfer.chance * cfg.metres_per_pulse == pytest.approx(chance['distance_m'])
 
 
 def test_the_checkpoint_loads_in_the_learner_node_loop_at_step_zero(reference, tmp_path):

@@ -11,6 +11,9 @@
    ``--validation-steps`` steps on each of ``--validation-runs`` validation variants (seeds
    500..999; the same variants and start poses for every candidate). The candidate with the
    largest mean distance is written.
+4. Chance: learners from scratch on the first ``--chance-runs`` validation variants, over the
+   learner's ``transfer_check_steps`` (200); their mean distance is the record's chance, what
+   the learner's transfer check compares a pretrained policy's first steps with.
 
 ``DIR/checkpoint.npz`` is an ordinary learner checkpoint at step 0, with the joint layout,
 the rates and the pretraining record (``extra/pretrained``); ``learner -p
@@ -40,6 +43,7 @@ from btac_ros.robots.models import label, model
 from btac_ros.robots.variants import training_seed, validation_seed
 
 AVERAGE = 'average'
+CHANCE = 'chance'  # the chance runs' name: learners from scratch
 SHORT_VARIANTS, SHORT_STEPS = 9, 1000  # the training of a robot with up to 2 joints
 LONG_VARIANTS = 6  # more joints: 6 variants of half a run's steps each
 
@@ -71,6 +75,9 @@ def add_arguments(parser):
                         help='validation variants per candidate (4)')
     parser.add_argument('--validation-steps', type=positive_int, default=1000,
                         help='steps of each validation run (1000)')
+    parser.add_argument('--chance-runs', type=positive_int, default=20,
+                        help='validation variants a learner from scratch runs on to measure '
+                             "chance for the learner's transfer check (20)")
     parser.add_argument('--seed', type=nonnegative_int, default=0, help='base seed (0)')
     parser.add_argument('--no-progress', action='store_true', help='no progress bar')
     add_executor_arguments(parser)
@@ -100,6 +107,13 @@ def plan_validation(robot, candidates, runs, steps, seed):
     return [Run('validate', robot, name, (validation_seed(j),), steps,
                 _seed(seed, 'validate', j), params)
             for name, params in candidates.items() for j in range(runs)]
+
+
+def plan_chance(robot, runs, seed):
+    """Return the chance runs: learners from scratch over the transfer check's first steps."""
+    steps = robot_config(robot).transfer_check_steps
+    return [Run('validate', robot, CHANCE, (validation_seed(j),), steps,
+                _seed(seed, 'validate', j)) for j in range(runs)]
 
 
 def _seed(seed, kind, k):
@@ -181,15 +195,17 @@ def run(args):
     try:
         training = plan_training(robot, args.learners, variants, steps, args.seed)
         validation_seed(args.validation_runs - 1)
+        chance_runs = plan_chance(robot, args.chance_runs, args.seed)
     except ValueError as exc:
-        return fail('pretrain', f'--learners/--variants/--validation-runs: {exc}')
+        return fail('pretrain', f'--learners/--variants/--validation-runs/--chance-runs: {exc}')
     # The robot's model and URDF text: a changed robot file does not reuse old parts.
     key = json.dumps([robot, repr(model(robot)), model(robot).urdf.read_text(), args.learners,
                       variants, steps, args.validation_runs, args.validation_steps,
-                      args.seed])
+                      args.chance_runs, args.seed])
     parts = Parts(out, hashlib.sha256(key.encode()).hexdigest()[:16])
     total = len(training) * variants * steps
     total += (args.learners + 1) * args.validation_runs * args.validation_steps
+    total += sum(r.steps for r in chance_runs)
     from tqdm import tqdm
     start = time.perf_counter()
     with tqdm(total=total, unit='step', file=sys.stderr, desc=f'pretrain robot {label(robot)}',
@@ -203,6 +219,7 @@ def run(args):
             validation = plan_validation(robot, candidates, args.validation_runs,
                                          args.validation_steps, args.seed)
             validated = execute(validation, parts, args, bar)
+            chance = execute(chance_runs, parts, args, bar)
         except executors.ExecutorError as exc:
             return fail('pretrain', exc)
     wall = time.perf_counter() - start
@@ -210,8 +227,12 @@ def run(args):
                                    for r in validation if r.name == name]))
               for name in candidates}
     best = max(scores, key=lambda name: (scores[name], name == AVERAGE))
+    chance = {'runs': len(chance_runs), 'steps': chance_runs[0].steps,
+              'distance_m': float(np.mean([chance[(CHANCE, r.variants[0])][1][0]
+                                           for r in chance_runs]))
+              * robot_config(robot).metres_per_pulse}
     record = write_checkpoint(out / 'checkpoint.npz', robot, candidates[best], args, training,
-                              scores, best)
+                              scores, best, chance)
     (out / 'pretrain.json').write_text(json.dumps(record, indent=1) + '\n')
     from btac_ros.cli.robot_cli import CM_PER_PULSE
     print(f'btac pretrain: robot {label(robot)}, {args.learners} learners x {variants} '
@@ -220,11 +241,13 @@ def run(args):
     for name, score in sorted(scores.items(), key=lambda kv: -kv[1]):
         print(f'  {name:9s} validation distance {score * CM_PER_PULSE:8.1f} cm per '
               f'{args.validation_steps} steps' + ('  <- written' if name == best else ''))
+    print(f'  chance    {chance["distance_m"] * 100:8.1f} cm per {chance["steps"]} steps from '
+          f'scratch, mean of {chance["runs"]} validation variants (the transfer check\'s)')
     print(f'wrote {out / "checkpoint.npz"} and {out / "pretrain.json"}')
     return 0
 
 
-def write_checkpoint(path, robot, params, args, training, scores, best):
+def write_checkpoint(path, robot, params, args, training, scores, best, chance):
     """Write the pretrained checkpoint (the learner node's format, step 0); return the record."""
     cfg = robot_config(robot)
     variants, steps = len(training[0].variants), training[0].steps
@@ -232,7 +255,7 @@ def write_checkpoint(path, robot, params, args, training, scores, best):
               'steps': steps, 'training_variants': [list(r.variants) for r in training],
               'validation_runs': args.validation_runs,
               'validation_steps': args.validation_steps, 'seed': args.seed,
-              'validation_pulses': scores, 'written': best,
+              'validation_pulses': scores, 'written': best, pretrained.CHANCE: chance,
               'summary': f'btac pretrain: robot {label(robot)}, {args.learners} learners x '
                          f'{variants} variants x {steps} steps, {best}'}
     save_checkpoint(path, params=params, step=0,

@@ -265,7 +265,9 @@ class LearningController:
             self._explore(int(explored))
         if self.pretrained is not None:
             if self.cfg.transfer_check_steps:
-                self.transfer = pretrained.TransferCheck(self.cfg.transfer_check_steps)
+                steps = self.cfg.transfer_check_steps
+                self.transfer = pretrained.TransferCheck(steps, pretrained.chance_units(
+                    self.pretrained, steps, self.progress.metres_per_unit))
         else:
             try:
                 self.rng.bit_generator.state = ckpt['rng_state']

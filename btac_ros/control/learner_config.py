@@ -133,7 +133,8 @@ class LearnerConfig:
                                                       'cosine; 0 = T0 for good)')
     transfer_check_steps: int = setting(200, 'a pretrained checkpoint: the policy is worse '
                                              'than chance when the distance over these first '
-                                             'steps is below zero (0 = no check)')
+                                             'steps is below that of learners from scratch '
+                                             '(btac pretrain measures it; 0 = no check)')
     on_bad_transfer: str = setting('reset', "worse than chance: 'warn' (log, /diagnostics) "
                                             "or 'reset' (also restart the actor from zero)")
     stale_timeout: float = setting(1.0, 'wall-clock s without joint_states or encoder -> '

@@ -440,10 +440,11 @@ class LearnerLoop:
         self.learned(reward, distance)
 
     def _transfer_verdict(self, check):
-        distance = check.units * self.ctl.progress.metres_per_unit
+        metres = self.ctl.progress.metres_per_unit
+        distance, chance = check.units * metres, check.chance * metres
         if check.verdict == pretrained.OK:
             self.log.info(f'pretrained policy: {distance:.3f} m over the first {check.steps} '
-                          'steps, better than chance')
+                          f'steps, better than chance ({chance:.3f} m)')
             return
         what = 'actor restarted from zero' if self.cfg.on_bad_transfer == 'reset' \
             else 'kept (on_bad_transfer: warn)'
@@ -453,7 +454,8 @@ class LearnerLoop:
                              f'{self.progress_name} reach the learner?); {what}')
         else:
             self.log.warning(f'pretrained policy worse than chance on this robot: '
-                             f'{distance:.3f} m over the first {check.steps} steps; {what}')
+                             f'{distance:.3f} m over the first {check.steps} steps (chance '
+                             f'{chance:.3f} m); {what}')
         self.changed()
 
     # -- wall-clock watch ----------------------------------------------------------------
@@ -559,6 +561,7 @@ class LearnerLoop:
         if check is None:
             return {}
         return {'transfer': check.verdict or f'checking ({check.done}/{check.steps})',
+                'transfer_chance_m': f'{check.chance * self.ctl.progress.metres_per_unit:.4f}',
                 'actor_resets': self.ctl.actor_resets}
 
     def _watch_values(self):

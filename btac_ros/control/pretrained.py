@@ -8,12 +8,13 @@ at step 0 with ``extra/pretrained`` (JSON: how it was made). A learner that load
   steps, so the robot explores, and keeps learning, where the policy is unsure of itself;
 * keeps its own ``seed`` for the sampling (the pretraining's generator state is not
   restored);
-* watches the distance over its first ``transfer_check_steps`` steps: below zero, the policy
-  is worse than chance on this robot (random joint targets travel about nothing on
-  average), and no progress at all is no better than chance (and often a progress sensor
-  that does not reach the learner). :class:`TransferCheck` says so once; with
-  ``on_bad_transfer: reset`` :func:`reset_actor` sets the actor's weights to zero (the
-  uniform policy), the critic stays.
+* watches the distance over its first ``transfer_check_steps`` steps: below chance, the
+  policy is worse than chance on this robot, and no progress at all is no better than chance
+  (and often a progress sensor that does not reach the learner). Chance is the mean distance
+  of a learner from scratch over the same first steps, which ``btac pretrain`` measures on
+  validation variants (:data:`CHANCE` in the record; zero for a checkpoint without it).
+  :class:`TransferCheck` says so once; with ``on_bad_transfer: reset`` :func:`reset_actor`
+  sets the actor's weights to zero (the uniform policy), the critic stays.
 
 Not in the paper (sec. 5 learns every robot from scratch).
 """
@@ -29,6 +30,8 @@ LAYOUT = 'layout'
 """Key of the ``extra/`` entry with the learner layout (JSON) a checkpoint was made for."""
 EXPLORED = 'explored'
 """Key of the ``extra/`` entry with the learning steps since a pretrained load (its schedule)."""
+CHANCE = 'chance'
+"""Key of the record's chance: {'runs', 'steps', 'distance_m'} of learners from scratch."""
 OK, BAD, NO_PROGRESS = 'ok', 'worse than chance', 'no progress'
 FAILED = (BAD, NO_PROGRESS)
 """The verdicts of a transfer that did not beat chance (``on_bad_transfer`` applies)."""
@@ -38,6 +41,18 @@ def pretrained_info(extra):
     """Return the ``btac pretrain`` record (dict) of a checkpoint's extras, or None."""
     value = extra.get(PRETRAINED)
     return None if value is None else json.loads(str(value))
+
+
+def chance_units(record, steps: int, metres_per_unit: float) -> float:
+    """Return chance over ``steps`` learning steps in progress units (0 when not recorded).
+
+    The record's mean distance of learners from scratch over their first ``steps`` steps
+    (m), scaled to ``steps`` when the check runs for another number of steps.
+    """
+    chance = (record or {}).get(CHANCE)
+    if not chance:
+        return 0.0
+    return chance['distance_m'] * steps / chance['steps'] / metres_per_unit
 
 
 def half_cosine(t: float, steps: int) -> float:
@@ -94,12 +109,14 @@ def reset_actor(agent):
 class TransferCheck:
     """Distance of the first ``steps`` learning steps after a pretrained load; a verdict once.
 
-    ``add(units)`` after each learning step returns None until the check ends, then once OK,
-    BAD (the distance was below zero) or NO_PROGRESS (exactly zero).
+    ``add(units)`` after each learning step returns None until the check ends, then once
+    NO_PROGRESS (the distance was exactly zero), BAD (below ``chance``, in progress units) or
+    OK.
     """
 
-    def __init__(self, steps):
+    def __init__(self, steps, chance=0.0):
         self.steps = int(steps)
+        self.chance = float(chance)
         self.done = 0
         self.units = 0
         self.verdict = None
@@ -112,5 +129,6 @@ class TransferCheck:
         self.units += units
         if self.done < self.steps:
             return None
-        self.verdict = BAD if self.units < 0 else NO_PROGRESS if self.units == 0 else OK
+        self.verdict = NO_PROGRESS if self.units == 0 else BAD if self.units < self.chance \
+            else OK
         return self.verdict

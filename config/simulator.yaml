@@ -15,6 +15,8 @@ simulator:
     seed: 0
     # randomized robot (btac_ros/robots/variants.py): 0 = as built; seeds 1000 and up are held out for measurement
     variant: 0
+    # a held-out variant (1000 and up) with every range widened K times: out of distribution (1 = as drawn)
+    variant_scale: 1.0
     # realtime: joint_states and encoder rate in Hz
     publish_rate: 50.0
     # emulated counter width of wheel_encoder: 16 or 32

@@ -89,6 +89,15 @@ def test_bus_refuses_bag_and_other_progress(capsys):
         assert err.startswith('btac graph: error: --bus:') and err.count('\n') == 1
 
 
+def test_variant_scale_is_for_held_out_variants_and_reaches_the_simulator(capsys, tmp_path):
+    assert btac(['graph', '--variant-seed', '999', '--variant-scale', '2']) == 2
+    err = capsys.readouterr().err
+    assert err.startswith('btac graph: error: --variant-scale:') and err.count('\n') == 1
+    sim, _ = graph.node_commands('a', 10, 0, tmp_path, variant=1000, variant_scale=2.0)
+    assert 'variant:=1000' in sim and 'variant_scale:=2.0' in sim
+    assert not any('variant_scale' in a for a in graph.node_commands('a', 10, 0, tmp_path)[0])
+
+
 def test_graph_honours_a_set_ros_domain_id(tmp_path, capsys, monkeypatch):
     domain = fresh_domain()
     monkeypatch.setenv('ROS_DOMAIN_ID', str(domain))

@@ -79,7 +79,8 @@ def test_a_flat_actor_over_the_memory_limit_is_refused_naming_the_estimate():
 @pytest.mark.parametrize('name, value', [('robot', 'z'), ('mode', 'x'), ('physics_hz', -1.0),
                                          ('control_period', 0.201), ('servo_speed', -1.0),
                                          ('encoder_bits', 64), ('publish_rate', float('inf')),
-                                         ('seed', 1.5)])
+                                         ('seed', 1.5), ('variant_scale', 2.0),
+                                         ('variant_scale', 0.0)])
 def test_simulator_bad_value_names_the_parameter(name, value):
     with pytest.raises(ConfigError) as err:
         from_values(SimulatorConfig, {name: value})
@@ -104,6 +105,13 @@ def test_learner_hash_covers_shape_fields_only():
 def test_metres_per_pulse_is_the_paper_wheel():
     # 3 cm wheel, 200 pulses per revolution: 1000 pulses are about 47 cm (paper: "about 50").
     assert LearnerConfig().metres_per_pulse * 1000 == pytest.approx(0.4712, abs=1e-4)
+
+
+def test_simulator_variant_scale_is_for_held_out_variants():
+    assert from_values(SimulatorConfig, {'variant': 1000, 'variant_scale': 2}).variant_scale == 2
+    with pytest.raises(ConfigError, match='held-out variants') as err:
+        from_values(SimulatorConfig, {'variant': 999, 'variant_scale': 2.0})
+    assert err.value.name == 'variant_scale'
 
 
 def test_simulator_physics_rate_defaults_to_the_robots_own():

@@ -147,3 +147,18 @@ def test_eight_joint_robot_follows_n():
         g.close()
         if sim is not None:
             sim.close()
+
+
+def test_an_out_of_distribution_variant_reaches_the_simulated_robot():
+    from btac_ros.ros.simulator_node import SimulatorNode
+    g = InProcess(fresh_domain())
+    sim = None
+    try:
+        sim = SimulatorNode(g.node('simulator'), SimulatorConfig(variant=1000, variant_scale=2.0,
+                                                                 idle_republish=30.0))
+        variant = sim.sim.variant
+        assert (variant.seed, variant.scale) == (1000, 2.0)
+    finally:
+        g.close()
+        if sim is not None:
+            sim.close()

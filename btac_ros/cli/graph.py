@@ -87,6 +87,9 @@ def add_arguments(parser):
     parser.add_argument('--variant-seed', type=nonnegative_int, default=0,
                         help='randomized robot (btac_ros/robots/variants.py; 1000 and up are '
                              'held out) (0: as built)')
+    parser.add_argument('--variant-scale', type=positive_float, default=1.0, metavar='K',
+                        help='with --variant-seed 1000 and up: widen every range of the '
+                             'variant K times, out of distribution (1)')
     parser.add_argument('--domain', type=domain_id, default=None, metavar='N',
                         help="ROS_DOMAIN_ID of the run (default: the environment's "
                              'ROS_DOMAIN_ID when set, else a random one of 1-90)')
@@ -131,7 +134,7 @@ def ros_env(out, domain_id=None):
 
 
 def node_commands(robot, steps, seed, out, realtime=False, algorithm='btac', extra=(),
-                  params_file=None, source='wheel', variant=0, bus=None):
+                  params_file=None, source='wheel', variant=0, bus=None, variant_scale=1.0):
     """Return (simulator argv, learner argv) of one run.
 
     The learner gets the robot's joint names, limits and positions (any number of joints)
@@ -152,6 +155,8 @@ def node_commands(robot, steps, seed, out, realtime=False, algorithm='btac', ext
     # The simulator is the clock: it does not listen to its own /clock (use_sim_time off).
     sim = [sys.executable, '-m', 'btac_ros.ros.simulator_node', '--ros-args',
            *params(robot=spec(robot), mode=mode, seed=sim_seed, variant=variant)]
+    if variant_scale != 1:
+        sim += params(variant_scale=float(variant_scale))
     if source == 'camera':
         sim += params(camera='true', truth_csv=out / 'truth.csv')
     if bus:
@@ -276,8 +281,9 @@ class GraphRun:
     recorder runs beside the learner); ``bag_images``: the camera's images too.
     ``on_step(n)`` is called with the steps done so far while the run goes on (e.g. to cut
     the link at a step). ``source``: the learner's progress (``PROGRESS``); 'camera' adds
-    the marker tracker. ``variant``: the simulated robot's variant; ``checkpoint``: a file
-    the learner starts from (copied to ``<out>/checkpoint.npz``). ``bus``: a vendor's name:
+    the marker tracker. ``variant``: the simulated robot's variant (``variant_scale``: its
+    ranges widened); ``checkpoint``: a file the learner starts from (copied to
+    ``<out>/checkpoint.npz``). ``bus``: a vendor's name:
     the simulator serves its robot as a servo bus and ``servo_driver`` drives it (realtime).
     ``joy``: 'gamepad' or 'keyboard': the gamepad node beside the learner (the keyboard's
     keys are this process's standard input). ``view``: the viewer node's options
@@ -301,6 +307,7 @@ class GraphRun:
     on_step: object = None
     source: str = 'wheel'
     variant: int = 0
+    variant_scale: float = 1.0
     checkpoint: str = None
     bus: str = None
     joy: str = None
@@ -327,7 +334,7 @@ def run_graph(run):
         env = net.env(env)
     sim_argv, learner_argv = node_commands(robot, steps, seed, out, realtime, algorithm,
                                            run.extra, run.params_file, source, run.variant,
-                                           bus)
+                                           bus, run.variant_scale)
     if timeout is None:
         timeout = 60.0 + steps * (0.6 if realtime else 0.05)
     bar = None
@@ -503,6 +510,11 @@ def run(args):
     if args.bus and (args.bag or args.progress != 'wheel'):
         return fail('graph', '--bus: the simulated bus carries the servos and the wheel; '
                              'it does not combine with --bag or --progress')
+    from btac_ros.robots.variants import check_scale
+    try:
+        check_scale(args.variant_scale, args.variant_seed)
+    except ValueError as exc:
+        return fail('graph', f'--variant-scale: {exc}')
     if args.params_file:
         from btac_ros.control.learner_config import LEARNER_PARAMS
         from btac_ros.control.params_file import node_values, ParamsFileError
@@ -526,7 +538,8 @@ def run(args):
                 args.timeout, not args.no_progress, domain_id=domain,
                 params_file=args.params_file, net=net, bag=args.bag or args.bag_images,
                 bag_images=args.bag_images, source=args.progress,
-                variant=args.variant_seed, checkpoint=args.checkpoint, bus=args.bus,
+                variant=args.variant_seed, variant_scale=args.variant_scale,
+                checkpoint=args.checkpoint, bus=args.bus,
                 joy=args.joy, view=view_options(args)))
     except (RuntimeError, TimeoutError, OSError) as exc:
         return fail('graph', str(exc))

@@ -10,6 +10,7 @@ from btac_ros.core.settings import check, is_finite_number, PAPER_TASK, param_ta
 from btac_ros.robots.camera_layout import default_area
 from btac_ros.drivers import vendors
 from btac_ros.robots.models import model, ROBOTS
+from btac_ros.robots.variants import check_scale
 
 
 @dataclass(frozen=True)
@@ -28,6 +29,8 @@ class SimulatorConfig:
     seed: int = setting(0, 'seed of the start pose')
     variant: int = setting(0, 'randomized robot (btac_ros/robots/variants.py): 0 = as built; '
                               'seeds 1000 and up are held out for measurement')
+    variant_scale: float = setting(1.0, 'a held-out variant (1000 and up) with every range '
+                                        'widened K times: out of distribution (1 = as drawn)')
     publish_rate: float = setting(50.0, 'realtime: joint_states and encoder rate in Hz')
     encoder_bits: int = setting(32, 'emulated counter width of wheel_encoder: 16 or 32')
     idle_republish: float = setting(0.5, 'lockstep: wall-clock s between re-publications of '
@@ -82,6 +85,10 @@ class SimulatorConfig:
               and self.seed >= 0, 'seed', f'must be an integer >= 0, got {self.seed!r}')
         check(isinstance(self.variant, int) and not isinstance(self.variant, bool)
               and self.variant >= 0, 'variant', f'must be an integer >= 0, got {self.variant!r}')
+        try:
+            check_scale(self.variant_scale, self.variant)
+        except ValueError as exc:
+            check(False, 'variant_scale', str(exc))
         object.__setattr__(self, 'start_index', check_start_index(self.start_index,
                                                                   model(self.robot)))
         check(self.bus in ('',) + vendors.NAMES, 'bus',

@@ -71,7 +71,7 @@ def draw_variant(seed, urdf_path, n_joints, scale=1.0):
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f'variant must be an integer >= 0, got {seed!r}')
     seed = int(seed)
-    _check_scale(scale, seed)
+    check_scale(scale, seed)
     if seed == 0:
         return Variant()
     n_links = len(link_names(urdf_path))
@@ -125,7 +125,7 @@ def variant_urdf(urdf_path, variant):
     return ET.tostring(root, encoding='unicode')
 
 
-def _check_scale(scale, seed):
+def check_scale(scale, seed):
     """Raise ValueError unless ``scale`` is a number > 0, and 1 for a seed that is not held out."""
     if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not scale > 0 \
             or not np.isfinite(scale):

@@ -55,7 +55,7 @@ class SimulatorNode:
         self.done = False
         self.sim = CrawlerSim(cfg.robot, control_period=cfg.control_period,
                               physics_hz=cfg.physics_hz, servo=cfg.servo, seed=cfg.seed,
-                              variant=cfg.variant)
+                              variant=cfg.variant, variant_scale=cfg.variant_scale)
         self.low, self.high = self.sim.joint_limits
         self.counters = Counters(COUNTERS)
         self.gate = CommandGate()
@@ -105,7 +105,8 @@ class SimulatorNode:
             node.create_timer(1.0 / cfg.publish_rate, self._on_realtime, clock=steady)
         self.log.info(f'robot {label(cfg.robot)} ({len(self.sim.joint_names)} joints '
                       f'{list(self.sim.joint_names)}), {cfg.mode}, control period '
-                      f'{cfg.control_period} s, variant {cfg.variant}')
+                      f'{cfg.control_period} s, variant {cfg.variant}'
+                      + (f' (ranges x {cfg.variant_scale:g})' if cfg.variant_scale != 1 else ''))
 
     # -- publishing ----------------------------------------------------------------------
     def _publish(self):

@@ -219,7 +219,7 @@ def run(args):
             validation = plan_validation(robot, candidates, args.validation_runs,
                                          args.validation_steps, args.seed)
             validated = execute(validation, parts, args, bar)
-            chance = execute(chance_runs, parts, args, bar)
+            from_scratch = execute(chance_runs, parts, args, bar)
         except executors.ExecutorError as exc:
             return fail('pretrain', exc)
     wall = time.perf_counter() - start
@@ -228,7 +228,7 @@ def run(args):
               for name in candidates}
     best = max(scores, key=lambda name: (scores[name], name == AVERAGE))
     chance = {'runs': len(chance_runs), 'steps': chance_runs[0].steps,
-              'distance_m': float(np.mean([chance[(CHANCE, r.variants[0])][1][0]
+              'distance_m': float(np.mean([from_scratch[(CHANCE, r.variants[0])][1][0]
                                            for r in chance_runs]))
               * robot_config(robot).metres_per_pulse}
     record = write_checkpoint(out / 'checkpoint.npz', robot, candidates[best], args, training,

@@ -106,12 +106,13 @@ def test_bad_options_one_line_exit_2(capsys, tmp_path, argv, what):
     assert err.count('\n') == 1 and err.startswith('btac robot: error: ') and what in err
 
 
-@pytest.mark.parametrize('seed', [[], ['--variant-seed', '999']])
-def test_a_variant_scale_without_held_out_variants_is_one_line_exit_2(capsys, tmp_path, seed):
+@pytest.mark.parametrize('seed, first', [([], 0), (['--variant-seed', '999'], 999)])
+def test_a_variant_scale_without_held_out_variants_is_one_line_exit_2(capsys, tmp_path, seed,
+                                                                       first):
     assert main(['robot', '--out', str(tmp_path / 'o'), '--variant-scale', '2'] + seed) == 2
     err = capsys.readouterr().err
-    assert err == 'btac robot: error: --variant-scale 2: needs --variant-seed 1000 or more ' \
-        '(held-out robots only)\n'
+    assert err == 'btac robot: error: --variant-scale: variant scale 2 is for held-out ' \
+        f'variants (1000 and up) only, not variant {first}\n'
 
 
 def test_out_is_a_file_one_line_exit_2(capsys, tmp_path):

@@ -56,7 +56,7 @@ from btac_ros.cli import executors
 from btac_ros.cli.args import add_no_plot, comma_list, fail, nonnegative_int, \
     positive_float, positive_int, robot_list
 from btac_ros.robots.models import label, model, ROBOTS
-from btac_ros.robots.variants import HELD_OUT
+from btac_ros.robots.variants import check_scale
 from btac_ros.robots.wheel import CM_PER_PULSE
 
 DEFAULT_LAYOUT = LearnerConfig().tree_layout  # 'btac' = config/learner.yaml's tree_layout
@@ -540,10 +540,15 @@ def check_checkpoint(checkpoint, robots, algorithms):
 
 
 def check_variant_scale(args):
-    """Return a one-line error if ``--variant-scale`` is set without held-out variants."""
-    if args.variant_scale != 1 and (args.variant_seed is None or args.variant_seed < HELD_OUT):
-        return (f'--variant-scale {args.variant_scale:g}: needs --variant-seed {HELD_OUT} or '
-                'more (held-out robots only)')
+    """Return a one-line error unless ``--variant-scale`` fits the variants run (the sim's rule).
+
+    Runs k go on variant S + k >= S, so the first variant decides (0 without
+    ``--variant-seed``).
+    """
+    try:
+        check_scale(args.variant_scale, 0 if args.variant_seed is None else args.variant_seed)
+    except ValueError as exc:
+        return f'--variant-scale: {exc}'
     return None
 
 

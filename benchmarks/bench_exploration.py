@@ -18,7 +18,12 @@ step of the tempered policy, P = 0 moves theta T times as far), then any of thes
   cosine, the robot's own learning kept (dense actors only);
 * ``floor=F``: the schedule falls to F instead of 1 and stays there (the temperature never
   below F: an exploration floor on the robot);
-* ``alpha=K``: the actor's step size alpha_pi times K from the load on.
+* ``alpha=K``: the actor's step size alpha_pi times K from the load on;
+* ``decay=K``: every actor weight times 1 - K after each step (preferences the robot's TD
+  errors do not keep up fade towards the uniform policy).
+
+``--reseed K`` gives every learner (scratch too) the learner seed of run k + K, the variants
+and start poses kept: another draw of the same comparison.
 
 Prints one row per arm: steps to half the gait (median, / scratch), first and last 1000
 steps, the seeds where the last 1000 beat scratch and where they beat 1.1 x the arm's own
@@ -47,7 +52,7 @@ from btac_ros.control.policy_watch import CHANGING  # noqa: E402
 from btac_ros.robots.variants import validation_seed, VALIDATION  # noqa: E402
 
 MECHANISMS = {'soft': 1, 'clip': 1, 'critic': 1, 'reheat': 2, 'fade': 3, 'floor': 1,
-              'alpha': 1}
+              'alpha': 1, 'decay': 1}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -80,7 +85,7 @@ def arm(text):
     except (ValueError, KeyError):
         raise argparse.ArgumentTypeError(
             f'an arm is T0:N[:P] then +soft=K, +clip=B, +critic=K, +reheat=T:M, '
-            f'+fade=C0:C1:M, +floor=F, +alpha=K; got {text!r}') from None
+            f'+fade=C0:C1:M, +floor=F, +alpha=K, +decay=K; got {text!r}') from None
     return text, sched, extra
 
 
@@ -137,6 +142,12 @@ def prepare(ctl, sched, extra):
                     ctl.schedule = pretrained.Temperature(t_r, int(m))
                     ctl._explore(0)
         hooks.append(reheat)
+    if 'decay' in extra:
+        keep = 1.0 - extra['decay'][0]
+
+        def decay():
+            pretrained.actor_weights(ctl.agent)[...] *= keep
+        hooks.append(decay)
     if hooks:
         act = ctl.act
 
@@ -149,12 +160,15 @@ def prepare(ctl, sched, extra):
 
 
 def run_arm(task):
-    """Run one life: task = (robot, checkpoint or None, arm, variant, seed, steps)."""
-    robot, checkpoint, (_, sched, extra), variant, seed, steps = task
+    """Run one life: task = (robot, checkpoint or None, arm, variant, seed, steps, reseed).
+
+    The start pose is seed's, the learner's seed that of seed + reseed.
+    """
+    robot, checkpoint, (_, sched, extra), variant, seed, steps, reseed = task
     if checkpoint is None:
-        return live(make_controller(robot, seed), robot, variant, seed, steps)
-    ctl = make_controller(robot, seed, checkpoint=checkpoint, pretrained_exploration=sched[0],
-                          pretrained_exploration_steps=sched[1])
+        return live(make_controller(robot, seed + reseed), robot, variant, seed, steps)
+    ctl = make_controller(robot, seed + reseed, checkpoint=checkpoint,
+                          pretrained_exploration=sched[0], pretrained_exploration_steps=sched[1])
     prepare(ctl, sched, extra)
     return live(ctl, robot, variant, seed, steps)
 
@@ -175,6 +189,8 @@ def main():
     parser.add_argument('--runs', type=int, default=20)
     parser.add_argument('--steps', type=int, default=None)
     parser.add_argument('--jobs', type=int, default=2)
+    parser.add_argument('--reseed', type=int, default=0,
+                        help='learner seeds of runs k + K (variants and start poses kept)')
     args = parser.parse_args()
     robot, steps = args.robot, args.steps or rc.default_steps(args.robot)
     variants = [validation_seed(args.first_variant - VALIDATION + k) for k in range(args.runs)]
@@ -183,7 +199,7 @@ def main():
         run_gait, [(robot, v, steps) for v in variants], 'local', args.jobs)}
     scratch = ('scratch', None, None)
     arms = [scratch] + args.arms
-    tasks = [(robot, None if a is scratch else args.checkpoint, a, v, k, steps)
+    tasks = [(robot, None if a is scratch else args.checkpoint, a, v, k, steps, args.reseed)
              for a in arms for k, v in enumerate(variants)]
     curves = {(t[2][0], t[3]): c for t, c in executors.run(run_arm, tasks, 'local', args.jobs)}
     gait_cm = np.array([gaits[v] for v in variants]) * rc.CM_PER_PULSE

@@ -7,6 +7,8 @@ import subprocess
 import sys
 import time
 
+from btac_ros.ros import service_call
+
 _DOMAINS = itertools.count(1)
 
 
@@ -121,9 +123,15 @@ class InProcess:
 
     def call(self, client, request, timeout=10.0):
         wait_for(lambda: client.service_is_ready(), timeout, self.spin, 'service')
-        future = client.call_async(request)
-        wait_for(future.done, timeout, self.spin, 'service response')
-        return future.result()
+        def spin_until(condition, seconds):
+            try:
+                wait_for(condition, seconds, self.spin, 'service response')
+            except AssertionError:
+                return False
+            return True
+        result = service_call.call(client, request, spin_until, timeout)
+        assert result is not None, f'timed out after {timeout} s waiting for service response'
+        return result
 
     def close(self):
         self.executor.shutdown()

@@ -51,6 +51,7 @@ from btac_ros.control.lockstep import make_tag, ObservationPairer, split_wheel_c
 from btac_ros.control.processes import start as start_process, stop as stop_process
 from btac_ros.core.reward import clip_reward
 from btac_ros.robots.spaces import check_modes, JointSpaces
+from btac_ros.ros import service_call
 
 MODES = c.MODES
 SPIN = 0.005  # s per executor spin while waiting
@@ -232,10 +233,10 @@ class RosRobotEnv(gym.Env):
         if not self._spin_until(client.service_is_ready, self.timeout):
             raise TimeoutError(f'no {what} service within {self.timeout:g} s '
                                f'({client.srv_name})')
-        future = client.call_async(request)
-        if not self._spin_until(future.done, self.timeout):
+        result = service_call.call(client, request, self._spin_until, self.timeout)
+        if result is None:
             raise TimeoutError(f'{what}: no answer within {self.timeout:g} s')
-        return future.result()
+        return result
 
     # -- actions and observations ---------------------------------------------------------
     def decode_action(self, action: Any) -> np.ndarray:

@@ -117,19 +117,22 @@ class InProcess:
         while time.monotonic() < end:
             self.spin()
 
+    def spin_until(self, condition, seconds):
+        """Spin until ``condition()`` holds (True) or ``seconds`` pass (False)."""
+        end = time.monotonic() + seconds
+        while not condition():
+            if time.monotonic() > end:
+                return False
+            self.spin()
+        return True
+
     def wait_matched(self, *endpoints, timeout=10.0):
         """Spin until :func:`matched` holds for ``endpoints``."""
         wait_for(lambda: matched(*endpoints), timeout, self.spin, 'topic discovery')
 
     def call(self, client, request, timeout=10.0):
         wait_for(lambda: client.service_is_ready(), timeout, self.spin, 'service')
-        def spin_until(condition, seconds):
-            try:
-                wait_for(condition, seconds, self.spin, 'service response')
-            except AssertionError:
-                return False
-            return True
-        result = service_call.call(client, request, spin_until, timeout)
+        result = service_call.call(client, request, self.spin_until, timeout)
         assert result is not None, f'timed out after {timeout} s waiting for service response'
         return result
 
